@@ -1,0 +1,1 @@
+"""The ``seqlpd`` command line."""

@@ -1,0 +1,13 @@
+"""Default plugin registering the built-in descriptor extractors."""
+
+from __future__ import annotations
+
+from seqlpd.plugins.hookspecs import Register, hookimpl
+
+
+@hookimpl
+def register_descriptors(register: Register) -> None:
+    """Register M2DP and the learned descriptors (whose torch import is deferred)."""
+    from seqlpd.descriptors.m2dp import M2DP
+
+    register(M2DP)
