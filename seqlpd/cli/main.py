@@ -16,6 +16,7 @@ from seqlpd._version import __version__
 COMMAND_MODULES: tuple[str, ...] = (
     "seqlpd.cli.run",
     "seqlpd.cli.plugins",
+    "seqlpd.cli.data",
 )
 
 app = typer.Typer(name="seqlpd", no_args_is_help=True, add_completion=False,

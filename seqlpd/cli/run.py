@@ -1,0 +1,102 @@
+"""``seqlpd run``, ``seqlpd demo`` and ``seqlpd describe``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import typer
+
+from seqlpd.cli.common import user_errors
+
+DEMO_CONFIGS = ("demo.yaml", "demo_single_frame.yaml")
+
+
+def _metrics_table(rows: list[tuple[str, dict[str, Any], Path | None]]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table(title="loop closure")
+    for col in ("pipeline", "max F1", "R@100%P", "AP", "queries", "true loops",
+                "ms/frame (describe)", "ms/query (match)", "results"):
+        t.add_column(col)
+    for name, m, folder in rows:
+        tm = m.get("timing_ms", {})
+        match_ms = tm.get("coarse", {}).get("median", 0) + tm.get("fine", {}).get("median", 0)
+        t.add_row(name, f"{m.get('max_f1', float('nan')):.3f}",
+                  f"{m.get('recall_at_100_precision', float('nan')):.3f}",
+                  f"{m.get('average_precision', float('nan')):.3f}", str(m.get("n_queries")),
+                  str(m.get("n_true_loops")), f"{tm.get('describe', {}).get('median', 0):.1f}",
+                  f"{match_ms:.2f}", str(folder) if folder else "-")
+    Console().print(t)
+
+
+def run_cmd(
+    config: str = typer.Argument(..., help="pipeline YAML (path or built-in name)"),
+    data: str | None = typer.Option(None, "--data", help="dataset path, overrides the config"),
+    out: Path = typer.Option(Path("results"), "--out", help="results root folder"),
+) -> None:
+    """Run a pipeline and write its results under OUT/<name>/<timestamp>/."""
+    from seqlpd.pipeline import Pipeline
+
+    with user_errors():
+        pipe = Pipeline.from_config(config)
+        res = pipe.run(pipe.open_dataset(data), out=out)
+    _metrics_table([(pipe.cfg.name, res.metrics, res.folder)])
+
+
+def demo_cmd(out: Path = typer.Option(Path("results"), "--out", help="results root folder")
+             ) -> None:
+    """Run SeqLPD and the single-frame baseline on the built-in simulated drive."""
+    from seqlpd.pipeline import Pipeline
+
+    rows = []
+    cache: dict[str, np.ndarray] = {}
+    with user_errors():
+        for name in DEMO_CONFIGS:
+            pipe = Pipeline.from_config(name)
+            key = repr((pipe.resolved.get("dataset"), pipe.resolved["descriptor"]))
+            dataset = pipe.open_dataset()
+            res = pipe.run(dataset, out=out, descriptors=cache.get(key))
+            if key in cache:  # descriptor time belongs to the run that computed them
+                res.metrics["timing_ms"]["describe"] = rows[0][1]["timing_ms"]["describe"]
+            cache[key] = res.descriptors
+            rows.append((pipe.cfg.name, res.metrics, res.folder))
+    _metrics_table(rows)
+
+
+def describe_cmd(
+    files: list[Path] = typer.Argument(..., help="scan files (.bin, .pcd, .ply, .npy)"),
+    descriptor: str = typer.Option(..., "--descriptor", help="registered descriptor name"),
+    set_: list[str] = typer.Option([], "--set", help="parameter as key=value (YAML value)"),
+    out: Path = typer.Option(..., "--out", help="output .npy, (B, D) float32"),
+) -> None:
+    """Write the descriptors of the given scans as a (B, D) array."""
+    import yaml
+
+    from seqlpd.data.formats import read_points
+    from seqlpd.errors import ConfigError
+    from seqlpd.plugins.registry import build
+
+    with user_errors():
+        params: dict[str, Any] = {}
+        for item in set_:
+            key, sep, value = item.partition("=")
+            if not sep or not key:
+                raise ConfigError(f"--set expects key=value, got {item!r}")
+            params[key] = yaml.safe_load(value)
+        extractor = build("descriptor", descriptor, **params)
+        clouds = [read_points(f) for f in files]
+        desc = extractor.describe(clouds)
+        tmp = out.with_name(out.name + ".tmp.npy")
+        np.save(tmp, desc)
+        tmp.replace(out)
+    typer.echo(f"wrote {desc.shape[0]}x{desc.shape[1]} descriptors to {out}")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the commands to the app."""
+    app.command("run")(run_cmd)
+    app.command("demo")(demo_cmd)
+    app.command("describe")(describe_cmd)

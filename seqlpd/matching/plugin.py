@@ -1,0 +1,15 @@
+"""Default plugin registering the built-in matchers."""
+
+from __future__ import annotations
+
+from seqlpd.plugins.hookspecs import Register, hookimpl
+
+
+@hookimpl
+def register_matchers(register: Register) -> None:
+    """Register the single-frame and SeqSLAM sequence matchers."""
+    from seqlpd.matching.seqslam import SeqSLAM
+    from seqlpd.matching.single_frame import SingleFrame
+
+    register(SingleFrame)
+    register(SeqSLAM)

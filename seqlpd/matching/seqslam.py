@@ -1,0 +1,169 @@
+"""SeqSLAM-style local sequence matching (Milford and Wyeth, 2012, after OpenSeqSLAM).
+
+For a query made of the last ``ds`` descriptors of a stream:
+
+1. the difference matrix holds L2 distances between database rows and query columns;
+2. local contrast enhancement normalises each entry by the mean and standard deviation of
+   the ``contrast_window`` database rows around it (per query column);
+3. straight trajectories ending at each candidate row are scored, for velocities
+   ``vmin..vmax`` in ``vstep`` steps, and for their negatives when ``reverse`` is on, so a road
+   driven the other way is recognised too;
+4. each trajectory's value is its mean enhanced difference; with ``min_length`` the trailing
+   sub-trajectories of ``min_length..ds`` steps are scored as well and the best one counts,
+   which lets the first frames of a revisit match before a full window lies inside it.
+
+The decision score (higher is more confident) is chosen by ``decision``: ``enhanced`` is minus
+the best trajectory value; ``raw`` is minus the mean raw distance along that trajectory;
+``margin`` is how far the best candidate beats the best one outside ``uniqueness_window``
+rows around it (OpenSeqSLAM's uniqueness test, as a difference since enhanced values can be
+negative).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from seqlpd.core.clusterer import check_descriptors
+from seqlpd.core.component import Params
+from seqlpd.core.matcher import Matcher
+from seqlpd.matching.common import allowed_limit, check_query, restrict
+from seqlpd.types import Candidate, MatchResult
+
+
+class SeqSLAMParams(Params):
+    """Parameters of :class:`SeqSLAM`."""
+
+    ds: int = Field(10, ge=1, description="sequence length in frames")
+    vmin: float = Field(0.8, gt=0, description="slowest relative velocity searched")
+    vmax: float = Field(1.2, gt=0, description="fastest relative velocity searched")
+    vstep: float = Field(0.1, gt=0)
+    reverse: bool = Field(True, description="also search negative velocities")
+    contrast_window: int = Field(10, ge=0, description="R: rows of local contrast; 0 = off")
+    min_length: int | None = Field(None, ge=1, description="shortest trailing sub-sequence "
+                                   "scored (partial sequences); None = ds only")
+    uniqueness_window: int | None = Field(None, ge=0, description="rows around the best match "
+                                          "excluded from the uniqueness test; None = ds")
+    decision: Literal["enhanced", "raw", "margin"] = "enhanced"
+    exclude_recent: int = Field(50, ge=0)
+
+    @model_validator(mode="after")
+    def _check(self) -> SeqSLAMParams:
+        if self.vmin > self.vmax:
+            raise ValueError(f"vmin ({self.vmin}) must not exceed vmax ({self.vmax})")
+        if self.min_length is not None and self.min_length > self.ds:
+            raise ValueError(f"min_length ({self.min_length}) must not exceed ds ({self.ds})")
+        return self
+
+
+class SeqSLAM(Matcher):
+    """Local sequence matching with contrast enhancement and a velocity search."""
+
+    name = "seqslam"
+    Params = SeqSLAMParams
+    params: SeqSLAMParams
+
+    @property
+    def window(self) -> int:
+        """The query sequence length ``ds``."""
+        return self.params.ds
+
+    def velocities(self) -> np.ndarray:
+        """The signed velocities searched."""
+        p = self.params
+        fwd = np.arange(p.vmin, p.vmax + 1e-9, p.vstep)
+        return np.concatenate([fwd, -fwd]) if p.reverse else fwd
+
+    def fit(self, database: np.ndarray) -> None:
+        """Keep the database (in stream order) and its squared norms."""
+        self.db = check_descriptors(database, who=self.name) if len(database) else \
+            np.zeros((0, 0), np.float32)
+        self.db_sq = np.einsum("ij,ij->i", self.db, self.db)
+
+    def match(self, query: np.ndarray, *, query_index: int | None = None,
+              candidates: np.ndarray | None = None, k: int = 1) -> MatchResult:
+        """Score trajectories ending at every allowed candidate row; best first."""
+        p = self.params
+        qi = query_index if query_index is not None else -1
+        limit = allowed_limit(len(self.db), query_index, p.exclude_recent)
+        if limit == 0:
+            return MatchResult(qi, (), -np.inf)
+        q = check_query(query, dim=self.db.shape[1], who=self.name)[-p.ds:]
+        cand = restrict(candidates, limit)
+        cand = np.arange(limit) if cand is None else cand
+        if cand.size == 0:
+            return MatchResult(qi, (), -np.inf)
+        t_len = q.shape[0]
+        vel = self.velocities()
+        steps = np.arange(t_len - 1, -1, -1)  # steps back from the newest query frame
+        offsets = np.rint(vel[:, None] * steps[None, :]).astype(np.int64)  # (V, T)
+        idx = cand[:, None, None] - offsets[None]  # (C, V, T)
+        valid = (idx >= 0) & (idx < limit)
+        if not valid.any():
+            return MatchResult(qi, (), -np.inf)
+        enhanced, raw = self._differences(q, np.where(valid, idx, 0), valid, limit)
+        value = self._trajectory_values(enhanced, valid)  # (C, V)
+        best_v = np.argmin(value, axis=1)
+        cand_value = value[np.arange(cand.size), best_v]
+        order = np.argsort(cand_value, kind="stable")
+        finite = order[np.isfinite(cand_value[order])]
+        if finite.size == 0:
+            return MatchResult(qi, (), -np.inf)
+        top = finite[:k]
+        cands = tuple(Candidate(int(cand[c]), float(cand_value[c]), bool(vel[best_v[c]] < 0))
+                      for c in top)
+        b = finite[0]
+        score = self._decision(cand, cand_value, b, raw[b, best_v[b]], valid[b, best_v[b]])
+        return MatchResult(qi, cands, score)
+
+    def _differences(self, q: np.ndarray, idx: np.ndarray, valid: np.ndarray,
+                     limit: int) -> tuple[np.ndarray, np.ndarray]:
+        """Enhanced and raw differences at every trajectory point, ``(C, V, T)`` each."""
+        h = self.params.contrast_window // 2
+        rows = np.unique(idx[valid])
+        span = np.arange(-h, h + 1)
+        need = np.unique(np.clip(rows[:, None] + span[None], 0, limit - 1))
+        q_sq = np.einsum("ij,ij->i", q, q)
+        d2 = self.db_sq[need, None] - 2.0 * (self.db[need] @ q.T) + q_sq[None]
+        dist = np.sqrt(np.maximum(d2, 0.0))  # (len(need), T)
+        at_rows = dist[np.searchsorted(need, rows)]
+        if h > 0:
+            win = rows[:, None] + span[None]
+            inside = (win >= 0) & (win < limit)
+            w = dist[np.searchsorted(need, np.clip(win, 0, limit - 1))]  # (R, 2h+1, T)
+            cnt = inside.sum(1)[:, None]
+            mean = (w * inside[..., None]).sum(1) / cnt
+            var = (((w - mean[:, None]) ** 2) * inside[..., None]).sum(1) / cnt
+            enh_rows = (at_rows - mean) / (np.sqrt(var) + 1e-6)
+        else:
+            enh_rows = at_rows
+        pos = np.searchsorted(rows, idx)
+        t = np.arange(q.shape[0])[None, None, :]
+        pos = np.clip(pos, 0, rows.size - 1)
+        return enh_rows[pos, t], at_rows[pos, t]
+
+    def _trajectory_values(self, enhanced: np.ndarray, valid: np.ndarray) -> np.ndarray:
+        """Mean enhanced difference of each trajectory, best over allowed trailing lengths."""
+        p = self.params
+        t_len = enhanced.shape[-1]
+        vals = np.where(valid, enhanced, 0.0)[..., ::-1]  # newest first
+        ok = np.cumprod(valid[..., ::-1], axis=-1).astype(bool)  # trailing steps all valid
+        lengths = np.arange(1, t_len + 1)
+        means = np.cumsum(vals, axis=-1) / lengths
+        shortest = min(p.min_length or p.ds, t_len)
+        means = np.where(ok & (lengths >= shortest), means, np.inf)
+        return means.min(axis=-1)
+
+    def _decision(self, cand: np.ndarray, cand_value: np.ndarray, b: int, raw: np.ndarray,
+                  valid: np.ndarray) -> float:
+        p = self.params
+        if p.decision == "enhanced":
+            return -float(cand_value[b])
+        if p.decision == "raw":
+            return -float(raw[valid].mean())
+        uw = p.ds if p.uniqueness_window is None else p.uniqueness_window
+        outside = np.abs(cand - cand[b]) > uw
+        rest = cand_value[outside & np.isfinite(cand_value)]
+        return float(rest.min() - cand_value[b]) if rest.size else float("inf")

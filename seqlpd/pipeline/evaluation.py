@@ -1,0 +1,64 @@
+"""Scoring a run against ground truth from poses (or, without poses, a no-op)."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from seqlpd.config.schema import EvaluationConfig
+from seqlpd.core.dataset import Dataset
+from seqlpd.eval.loop_closure import PRCurve, evaluate_closures
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass
+class Evaluation:
+    """What the evaluator found; empty when the dataset has no poses."""
+
+    metrics: dict[str, Any] = field(default_factory=dict)
+    curve: PRCurve | None = None
+    correct: np.ndarray | None = None
+    true_pairs: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
+
+
+class NoGroundTruth:
+    """Used when the dataset has no poses: closures are written, nothing is scored."""
+
+    def evaluate(self, queries: np.ndarray, matches: np.ndarray, scores: np.ndarray) -> Evaluation:
+        """Return an empty evaluation."""
+        logger.warning("the dataset has no poses: closures are written but not scored")
+        return Evaluation(metrics={"n_queries": int(len(queries))})
+
+
+class PoseGroundTruth:
+    """Loop ground truth from poses: within ``radius`` metres and at least a gap apart."""
+
+    def __init__(self, dataset: Dataset, cfg: EvaluationConfig) -> None:
+        from seqlpd.data.groundtruth import loop_ground_truth
+
+        assert dataset.poses is not None
+        self.gt = loop_ground_truth(dataset.poses, radius=cfg.radius,
+                                    min_gap_frames=cfg.min_gap_frames,
+                                    min_gap_seconds=cfg.min_gap_seconds,
+                                    timestamps=dataset.timestamps)
+
+    def evaluate(self, queries: np.ndarray, matches: np.ndarray, scores: np.ndarray) -> Evaluation:
+        """Precision-recall of the best match of each query."""
+        ok = matches >= 0
+        correct = np.zeros(len(queries), dtype=bool)
+        correct[ok] = self.gt.is_match(queries[ok], matches[ok])
+        curve, m = evaluate_closures(queries, matches, scores, correct,
+                                     self.gt.query_has_loop[queries])
+        metrics: dict[str, Any] = m.to_dict()
+        metrics["n_loop_pairs"] = int(len(self.gt.pairs))
+        metrics["n_reverse_loop_queries"] = int(np.unique(self.gt.pairs[self.gt.reverse, 0]).size)
+        return Evaluation(metrics, curve, correct, np.asarray(self.gt.pairs))
+
+
+def make_evaluator(dataset: Dataset, cfg: EvaluationConfig) -> NoGroundTruth | PoseGroundTruth:
+    """The evaluator the dataset allows."""
+    return PoseGroundTruth(dataset, cfg) if dataset.poses is not None else NoGroundTruth()

@@ -1,0 +1,71 @@
+"""The run folder: ``<out>/<name>/<timestamp>/`` with a ``latest`` link.
+
+Results are written into ``<timestamp>.partial`` and renamed when the run succeeds, so a
+crashed run never leaves a folder that looks complete.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import time
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+class RunFolder:
+    """Where one run writes its results."""
+
+    def __init__(self, out: Path, name: str) -> None:
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        base = Path(out) / name
+        final = base / stamp
+        n = 1
+        while final.exists() or final.with_name(final.name + ".partial").exists():
+            final = base / f"{stamp}-{n}"
+            n += 1
+        self.final = final
+        self.path = final.with_name(final.name + ".partial")
+        self.path.mkdir(parents=True)
+
+    def write_json(self, name: str, data: Any) -> Path:
+        """Write ``data`` as indented JSON."""
+        p = self.path / name
+        p.write_text(json.dumps(data, indent=2, sort_keys=True, allow_nan=True) + "\n")
+        return p
+
+    def write_yaml(self, name: str, data: Any) -> Path:
+        """Write ``data`` as YAML (the resolved config)."""
+        p = self.path / name
+        p.write_text(yaml.safe_dump(data, sort_keys=False))
+        return p
+
+    def write_csv(self, name: str, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> Path:
+        """Write a CSV file with a header row."""
+        p = self.path / name
+        with p.open("w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(header)
+            w.writerows(rows)
+        return p
+
+    def finish(self) -> Path:
+        """Publish the run: rename to its final name and point ``latest`` at it."""
+        os.replace(self.path, self.final)
+        latest = self.final.parent / "latest"
+        tmp = self.final.parent / f".latest-{os.getpid()}"
+        if tmp.is_symlink() or tmp.exists():
+            tmp.unlink()
+        tmp.symlink_to(self.final.name)
+        os.replace(tmp, latest)
+        self.path = self.final
+        return self.final
+
+    def abandon(self) -> None:
+        """Remove a failed run's partial folder."""
+        shutil.rmtree(self.path, ignore_errors=True)

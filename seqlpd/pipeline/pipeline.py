@@ -1,0 +1,196 @@
+"""A configured pipeline and its offline run.
+
+:meth:`Pipeline.run` reads as the table of contents of a run: describe every frame, build the
+map index, match every frame against the frames before it, evaluate, write. Offline runs
+cluster the whole map once before matching; the online detector (``seqlpd.LoopDetector``)
+maintains clusters incrementally instead.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from seqlpd.config.loader import load_config
+from seqlpd.config.schema import ComponentBlock, PipelineConfig
+from seqlpd.core.dataset import Dataset
+from seqlpd.core.descriptor import DescriptorExtractor
+from seqlpd.core.matcher import Matcher
+from seqlpd.errors import ConfigError, DataError
+from seqlpd.pipeline import plots
+from seqlpd.pipeline.evaluation import Evaluation, make_evaluator
+from seqlpd.pipeline.outputs import RunFolder
+from seqlpd.pipeline.search import make_search
+from seqlpd.pipeline.timing import StageTimer
+from seqlpd.plugins.registry import build
+from seqlpd.types import MatchResult
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass
+class RunResult:
+    """What a run produced."""
+
+    folder: Path | None
+    metrics: dict[str, Any]
+    descriptors: np.ndarray
+    results: list[MatchResult]
+
+
+def build_block(kind: str, block: ComponentBlock) -> Any:
+    """Construct the component a config block names."""
+    return build(kind, block.type, **block.params)
+
+
+class Pipeline:
+    """Descriptor, optional clusterer and matcher, composed from a validated config."""
+
+    def __init__(self, cfg: PipelineConfig, resolved: dict[str, Any] | None = None) -> None:
+        self.cfg = cfg
+        self.resolved = resolved if resolved is not None else cfg.model_dump(mode="json")
+        self.descriptor: DescriptorExtractor = build_block("descriptor", cfg.descriptor)
+        self.clusterer = build_block("clusterer", cfg.clusterer) if cfg.clusterer else None
+        self.matcher: Matcher = build_block("matcher", cfg.matcher)
+        self.search = make_search(cfg, self.clusterer)
+        self.timer = StageTimer()
+
+    @classmethod
+    def from_config(cls, source: str | Path | dict[str, Any]) -> Pipeline:
+        """Load, validate and build a pipeline from a YAML path, built-in name or mapping."""
+        cfg, resolved = load_config(source)
+        return cls(cfg, resolved)
+
+    def open_dataset(self, data: str | Path | None = None) -> Dataset:
+        """The dataset given on the command line, else the config's ``dataset`` block."""
+        if data is not None:
+            from seqlpd.data.open import open_dataset
+
+            return open_dataset(data)
+        if self.cfg.dataset is None:
+            raise ConfigError("no dataset: add a 'dataset' block to the config or pass --data",
+                              key="dataset")
+        return build_block("dataset", self.cfg.dataset)  # type: ignore[no-any-return]
+
+    def run(self, dataset: Dataset | None = None, out: Path | None = None,
+            descriptors: np.ndarray | None = None) -> RunResult:
+        """Describe, index, match, evaluate and (with ``out``) write one run."""
+        dataset = dataset if dataset is not None else self.open_dataset()
+        if descriptors is None:
+            descriptors = self.describe(dataset)
+        self.build_index(descriptors)
+        results = self.match_all(descriptors)
+        evaluation = self.evaluate(dataset, results)
+        folder = self.write(out, dataset, descriptors, results, evaluation) if out else None
+        return RunResult(folder, evaluation.metrics, descriptors, results)
+
+    def describe(self, dataset: Dataset) -> np.ndarray:
+        """Descriptors of every frame, ``(N, D)``, computed in batches with a progress bar."""
+        from tqdm import tqdm
+
+        n, bs = len(dataset), self.cfg.runtime.batch_size
+        if n == 0:
+            raise DataError(f"dataset {dataset!r} has no frames")
+        out = np.empty((n, self.descriptor.dim), dtype=np.float32)
+        bar = tqdm(total=n, desc=f"describe ({self.descriptor.name})", unit="frame",
+                   disable=not self.cfg.runtime.progress, leave=False)
+        for start in range(0, n, bs):
+            frames = [dataset[i] for i in range(start, min(n, start + bs))]
+            with self.timer.stage("describe_batch"):
+                out[start:start + len(frames)] = self.descriptor.describe(
+                    [f.points for f in frames])
+            bar.update(len(frames))
+        bar.close()
+        per_batch = self.timer.samples.pop("describe_batch")
+        self.timer.add("describe", float(np.sum(per_batch)), n)
+        return out
+
+    def build_index(self, descriptors: np.ndarray) -> None:
+        """Cluster the map (when coarse-to-fine) and index it for the matcher."""
+        with self.timer.stage("cluster"):
+            self.search.build(descriptors)
+        with self.timer.stage("index"):
+            self.matcher.fit(descriptors)
+
+    def match_all(self, descriptors: np.ndarray) -> list[MatchResult]:
+        """Match each frame against the frames recorded before it."""
+        from tqdm import tqdm
+
+        w = self.matcher.window
+        results = []
+        for i in tqdm(range(len(descriptors)), desc=f"match ({self.matcher.name})", unit="frame",
+                      disable=not self.cfg.runtime.progress, leave=False):
+            with self.timer.stage("coarse"):
+                cand = self.search.candidates(descriptors[i])
+            with self.timer.stage("fine"):
+                results.append(self.matcher.match(descriptors[max(0, i - w + 1):i + 1],
+                                                  query_index=i, candidates=cand))
+        return results
+
+    def evaluate(self, dataset: Dataset, results: list[MatchResult]) -> Evaluation:
+        """Precision-recall against pose ground truth, plus per-stage timing."""
+        queries, matches, scores = _arrays(results)
+        evaluation = make_evaluator(dataset, self.cfg.evaluation).evaluate(queries, matches,
+                                                                            scores)
+        evaluation.metrics["timing_ms"] = self.timer.summary()
+        info = getattr(self.search, "clusters", None)
+        if info is not None:
+            evaluation.metrics["clusters"] = {"k": info.n_clusters, **_plain(info.info)}
+        return evaluation
+
+    def write(self, out: Path, dataset: Dataset, descriptors: np.ndarray,
+              results: list[MatchResult], ev: Evaluation) -> Path:
+        """Write metrics, closures, curve, config and plots; publish the folder."""
+        folder = RunFolder(out, self.cfg.name)
+        try:
+            queries, matches, scores = _arrays(results)
+            thr = ev.metrics.get("threshold_at_max_f1", np.inf)
+            reverse = [int(r.best.reverse) if r.best else 0 for r in results]
+            correct = ev.correct if ev.correct is not None else np.zeros(len(results), bool)
+            folder.write_yaml("config.yaml", self.resolved)
+            folder.write_json("metrics.json", ev.metrics)
+            folder.write_csv("closures.csv", ["query", "match", "score", "accepted", "reverse",
+                                              "correct"],
+                             ((q, m, f"{s:.6g}", int(m >= 0 and s >= thr), rv, int(c))
+                              for q, m, s, rv, c in zip(queries, matches, scores, reverse,
+                                                        correct, strict=True)))
+            if ev.curve is not None:
+                folder.write_csv("pr_curve.csv", ["threshold", "precision", "recall"],
+                                 zip(ev.curve.threshold, ev.curve.precision, ev.curve.recall,
+                                     strict=True))
+            if self.cfg.runtime.plots:
+                self._plots(folder.path, dataset, descriptors, queries, matches, scores, ev, thr)
+            return folder.finish()
+        except BaseException:
+            folder.abandon()
+            raise
+
+    def _plots(self, path: Path, dataset: Dataset, descriptors: np.ndarray, queries: np.ndarray,
+               matches: np.ndarray, scores: np.ndarray, ev: Evaluation, thr: float) -> None:
+        plots.plot_difference_matrix(descriptors, path / "difference_matrix.png")
+        if ev.curve is None or dataset.poses is None:
+            return
+        m = ev.metrics
+        plots.plot_pr(ev.curve, path / "pr_curve.png",
+                      f"{self.cfg.name}: max F1 {m['max_f1']:.3f}, "
+                      f"R@100P {m['recall_at_100_precision']:.3f}")
+        acc = (matches >= 0) & (scores >= thr)
+        assert ev.correct is not None
+        pairs = np.stack([queries, matches], 1)
+        plots.plot_trajectory(dataset.poses[:, :2, 3], ev.true_pairs, pairs[acc & ev.correct],
+                              pairs[acc & ~ev.correct], path / "trajectory.png")
+
+
+def _arrays(results: list[MatchResult]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    queries = np.array([r.query for r in results], dtype=np.int64)
+    matches = np.array([r.best.index if r.best else -1 for r in results], dtype=np.int64)
+    scores = np.array([r.score for r in results], dtype=np.float64)
+    return queries, matches, scores
+
+
+def _plain(d: dict[str, object]) -> dict[str, object]:
+    return {k: v for k, v in d.items() if isinstance(v, (int, float, str, list))}

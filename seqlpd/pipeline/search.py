@@ -1,0 +1,51 @@
+"""The coarse step as an object: clusters route queries, or (no-op) everything is searched."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from seqlpd.config.schema import PipelineConfig
+from seqlpd.core.clusterer import Clusterer
+from seqlpd.matching.coarse_to_fine import CoarseToFineIndex
+from seqlpd.types import ClusterResult
+
+
+class ExhaustiveSearch:
+    """No coarse step: the matcher sees every allowed database entry."""
+
+    clusters: ClusterResult | None = None
+
+    def build(self, descriptors: np.ndarray) -> None:
+        """Nothing to build."""
+
+    def candidates(self, query: np.ndarray) -> np.ndarray | None:
+        """None means all entries."""
+        return None
+
+
+class CoarseToFineSearch:
+    """Clusters the map and routes each query to its nearest super keyframes' clusters."""
+
+    def __init__(self, clusterer: Clusterer, top_clusters: int) -> None:
+        self.clusterer = clusterer
+        self.top_clusters = top_clusters
+        self.clusters: ClusterResult | None = None
+        self.index: CoarseToFineIndex | None = None
+
+    def build(self, descriptors: np.ndarray) -> None:
+        """Cluster the descriptors and index each cluster."""
+        self.clusters = self.clusterer.fit(descriptors)
+        self.index = CoarseToFineIndex(descriptors, self.clusters, top_clusters=self.top_clusters)
+
+    def candidates(self, query: np.ndarray) -> np.ndarray | None:
+        """Members of the chosen clusters."""
+        assert self.index is not None, "build() first"
+        return self.index.candidates(query)
+
+
+def make_search(cfg: PipelineConfig, clusterer: Clusterer | None) -> ExhaustiveSearch | \
+        CoarseToFineSearch:
+    """The search strategy a config asks for."""
+    if cfg.search.mode == "exhaustive" or clusterer is None:
+        return ExhaustiveSearch()
+    return CoarseToFineSearch(clusterer, cfg.search.top_clusters)
