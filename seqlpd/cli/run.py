@@ -51,7 +51,7 @@ def demo_cmd(out: Path = typer.Option(Path("results"), "--out", help="results ro
     """Run SeqLPD and the single-frame baseline on the built-in simulated drive."""
     from seqlpd.pipeline import Pipeline
 
-    rows = []
+    rows: list[tuple[str, dict[str, Any], Path | None]] = []
     cache: dict[str, np.ndarray] = {}
     with user_errors():
         for name in DEMO_CONFIGS:

@@ -16,7 +16,7 @@ from pydantic import ValidationError
 
 from seqlpd.config.schema import COMPONENT_KEYS, PipelineConfig
 from seqlpd.core.component import validate_params
-from seqlpd.errors import ConfigError, available, did_you_mean
+from seqlpd.errors import ConfigError, RegistryError, did_you_mean
 
 
 def builtin_config_dir() -> Path:
@@ -97,12 +97,11 @@ def resolve_config(data: dict[str, Any], *, file: str | None = None) -> Pipeline
         block = getattr(cfg, key)
         if block is None:
             continue
-        names = reg.names(kind)
-        if block.type not in names:
-            raise ConfigError(f"unknown {kind} {block.type!r}{did_you_mean(block.type, names)}; "
-                              f"{available(names)}", file=file, key=f"{key}.type")
-        validate_params(reg.get(kind, block.type).cls, block.params, prefix=f"{key}.params",
-                        file=file)
+        try:
+            spec = reg.get(kind, block.type)
+        except RegistryError as exc:
+            raise ConfigError(str(exc), file=file, key=f"{key}.type") from exc
+        validate_params(spec.cls, block.params, prefix=f"{key}.params", file=file)
     return cfg
 
 

@@ -49,9 +49,9 @@ class PipelineConfig(_Strict):
     descriptor: ComponentBlock
     clusterer: ComponentBlock | None = None
     matcher: ComponentBlock
-    search: SearchConfig = Field(default_factory=SearchConfig)
-    evaluation: EvaluationConfig = Field(default_factory=EvaluationConfig)
-    runtime: RuntimeConfig = Field(default_factory=RuntimeConfig)
+    search: SearchConfig = Field(default_factory=lambda: SearchConfig())
+    evaluation: EvaluationConfig = Field(default_factory=lambda: EvaluationConfig())
+    runtime: RuntimeConfig = Field(default_factory=lambda: RuntimeConfig())
 
     @model_validator(mode="after")
     def _coarse_needs_clusters(self) -> PipelineConfig:

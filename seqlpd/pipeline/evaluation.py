@@ -31,7 +31,7 @@ class NoGroundTruth:
     def evaluate(self, queries: np.ndarray, matches: np.ndarray, scores: np.ndarray) -> Evaluation:
         """Return an empty evaluation."""
         logger.warning("the dataset has no poses: closures are written but not scored")
-        return Evaluation(metrics={"n_queries": int(len(queries))})
+        return Evaluation(metrics={"n_queries": len(queries)})
 
 
 class PoseGroundTruth:
@@ -54,7 +54,7 @@ class PoseGroundTruth:
         curve, m = evaluate_closures(queries, matches, scores, correct,
                                      self.gt.query_has_loop[queries])
         metrics: dict[str, Any] = m.to_dict()
-        metrics["n_loop_pairs"] = int(len(self.gt.pairs))
+        metrics["n_loop_pairs"] = len(self.gt.pairs)
         metrics["n_reverse_loop_queries"] = int(np.unique(self.gt.pairs[self.gt.reverse, 0]).size)
         return Evaluation(metrics, curve, correct, np.asarray(self.gt.pairs))
 

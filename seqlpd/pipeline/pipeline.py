@@ -27,7 +27,7 @@ from seqlpd.pipeline.outputs import RunFolder
 from seqlpd.pipeline.search import make_search
 from seqlpd.pipeline.timing import StageTimer
 from seqlpd.plugins.registry import build
-from seqlpd.types import MatchResult
+from seqlpd.types import ClusterResult, MatchResult
 
 logger = logging.getLogger(__name__)
 
@@ -74,15 +74,20 @@ class Pipeline:
         if self.cfg.dataset is None:
             raise ConfigError("no dataset: add a 'dataset' block to the config or pass --data",
                               key="dataset")
-        return build_block("dataset", self.cfg.dataset)  # type: ignore[no-any-return]
+        dataset: Dataset = build_block("dataset", self.cfg.dataset)
+        return dataset
 
     def run(self, dataset: Dataset | None = None, out: Path | None = None,
-            descriptors: np.ndarray | None = None) -> RunResult:
-        """Describe, index, match, evaluate and (with ``out``) write one run."""
+            descriptors: np.ndarray | None = None,
+            clusters: ClusterResult | None = None) -> RunResult:
+        """Describe, index, match, evaluate and (with ``out``) write one run.
+
+        ``descriptors`` and ``clusters`` computed earlier (e.g. cached by an ablation) skip
+        those stages."""
         dataset = dataset if dataset is not None else self.open_dataset()
         if descriptors is None:
             descriptors = self.describe(dataset)
-        self.build_index(descriptors)
+        self.build_index(descriptors, clusters)
         results = self.match_all(descriptors)
         evaluation = self.evaluate(dataset, results)
         folder = self.write(out, dataset, descriptors, results, evaluation) if out else None
@@ -109,10 +114,12 @@ class Pipeline:
         self.timer.add("describe", float(np.sum(per_batch)), n)
         return out
 
-    def build_index(self, descriptors: np.ndarray) -> None:
-        """Cluster the map (when coarse-to-fine) and index it for the matcher."""
+    def build_index(self, descriptors: np.ndarray, clusters: ClusterResult | None = None
+                    ) -> None:
+        """Cluster the map (when coarse-to-fine; ``clusters`` reuses a clustering of these
+        descriptors) and index it for the matcher."""
         with self.timer.stage("cluster"):
-            self.search.build(descriptors)
+            self.search.build(descriptors, clusters)
         with self.timer.stage("index"):
             self.matcher.fit(descriptors)
 

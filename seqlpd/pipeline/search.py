@@ -15,7 +15,7 @@ class ExhaustiveSearch:
 
     clusters: ClusterResult | None = None
 
-    def build(self, descriptors: np.ndarray) -> None:
+    def build(self, descriptors: np.ndarray, clusters: ClusterResult | None = None) -> None:
         """Nothing to build."""
 
     def candidates(self, query: np.ndarray) -> np.ndarray | None:
@@ -32,9 +32,13 @@ class CoarseToFineSearch:
         self.clusters: ClusterResult | None = None
         self.index: CoarseToFineIndex | None = None
 
-    def build(self, descriptors: np.ndarray) -> None:
-        """Cluster the descriptors and index each cluster."""
-        self.clusters = self.clusterer.fit(descriptors)
+    def build(self, descriptors: np.ndarray, clusters: ClusterResult | None = None) -> None:
+        """Cluster the descriptors (or take ``clusters``, made earlier from the same
+        descriptors) and index each cluster."""
+        if clusters is not None and len(clusters.labels) != len(descriptors):
+            raise ValueError(f"precomputed clusters label {len(clusters.labels)} descriptors, "
+                             f"got {len(descriptors)}")
+        self.clusters = clusters if clusters is not None else self.clusterer.fit(descriptors)
         self.index = CoarseToFineIndex(descriptors, self.clusters, top_clusters=self.top_clusters)
 
     def candidates(self, query: np.ndarray) -> np.ndarray | None:
