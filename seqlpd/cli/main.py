@@ -16,7 +16,9 @@ from seqlpd._version import __version__
 COMMAND_MODULES: tuple[str, ...] = (
     "seqlpd.cli.run",
     "seqlpd.cli.plugins",
+    "seqlpd.cli.check_plugin",
     "seqlpd.cli.data",
+    "seqlpd.cli.synth",
 )
 
 app = typer.Typer(name="seqlpd", no_args_is_help=True, add_completion=False,

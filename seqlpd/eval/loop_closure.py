@@ -75,7 +75,7 @@ def summarise(curve: PRCurve, *, n_queries: int, n_positive: int) -> LoopMetrics
     r100 = float(curve.recall[perfect].max()) if perfect.any() else 0.0
     dr = np.diff(np.r_[0.0, curve.recall])
     ap = float((dr * curve.precision).sum())
-    tp_best = int(round(curve.recall[b] * n_positive))
+    tp_best = round(curve.recall[b] * n_positive)
     return LoopMetrics(float(f1[b]), r100, ap, float(curve.threshold[b]), n_queries, n_positive,
                        tp_best)
 

@@ -1,0 +1,1 @@
+"""Dataset readers (KITTI, PointNetVLAD, scan folders, kiss-icp), submaps and ground truth."""

@@ -1,0 +1,188 @@
+"""Fixed-size clouds for descriptors: single scans cut to N points, and PointNetVLAD submaps.
+
+Both are deterministic by seed and stream over a dataset: the submap builder holds only
+the scans of the current ~20 m window.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import deque
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from seqlpd.core.dataset import Dataset
+from seqlpd.errors import DataError, InputError
+
+logger = logging.getLogger(__name__)
+
+Ground = Literal["ransac", "height", "none"]
+
+
+def cut_scan(points: np.ndarray, n: int = 4096, *, seed: int = 0) -> np.ndarray:
+    """``n`` points of a scan, drawn without replacement (deterministic by ``seed``).
+
+    With fewer than ``n`` points every point is kept and the rest are drawn with
+    replacement; a warning says so.
+    """
+    pts = np.asarray(points)
+    if pts.ndim != 2 or pts.shape[0] == 0:
+        raise InputError(f"cut_scan needs a non-empty (N, C) cloud, got shape {pts.shape}")
+    rng = np.random.default_rng(seed)
+    if pts.shape[0] >= n:
+        return pts[np.sort(rng.choice(pts.shape[0], n, replace=False))]
+    logger.warning("scan has %d points, fewer than %d: repeating %d randomly chosen points",
+                   pts.shape[0], n, n - pts.shape[0])
+    extra = rng.choice(pts.shape[0], n - pts.shape[0], replace=True)
+    return pts[np.concatenate([np.arange(pts.shape[0]), extra])]
+
+
+def remove_ground(points: np.ndarray, method: Ground = "ransac", *, seed: int = 0,
+                  threshold: float = 0.25, sensor_height: float = 1.73) -> np.ndarray:
+    """Drop ground points of a scan in its sensor frame (z up).
+
+    ``ransac`` fits a near-horizontal plane to the lower half of the points (it follows
+    slopes); ``height`` drops points below ``-sensor_height + threshold``.
+    """
+    if method == "none":
+        return points
+    z = points[:, 2]
+    if method == "height":
+        return points[z > -sensor_height + threshold]
+    if method != "ransac":
+        raise InputError(f"unknown ground removal {method!r}; valid: ransac, height, none")
+    rng = np.random.default_rng(seed)
+    low = points[z <= np.median(z), :3]
+    if low.shape[0] < 3:
+        return points
+    probe = low[rng.choice(low.shape[0], min(low.shape[0], 2000), replace=False)]
+    trip = low[rng.integers(0, low.shape[0], size=(200, 3))]
+    normal = np.cross(trip[:, 1] - trip[:, 0], trip[:, 2] - trip[:, 0])
+    norm = np.linalg.norm(normal, axis=1)
+    good = norm > 1e-9
+    normal = normal[good] / norm[good, None]
+    normal *= np.sign(normal[:, 2:3] + 1e-12)
+    flat = normal[:, 2] > np.cos(np.radians(20.0))  # ground tilts at most 20 degrees
+    if not flat.any():
+        return points
+    normal, origin = normal[flat], trip[good][flat, 0]
+    d = -np.einsum("ij,ij->i", normal, origin)
+    inliers = (np.abs(probe @ normal.T + d) < threshold).sum(axis=0)
+    best = int(np.argmax(inliers))
+    dist = points[:, :3] @ normal[best] + d[best]
+    return points[dist > threshold]
+
+
+def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
+    """Centroid of the points in each occupied ``voxel``-sized cube."""
+    keys = np.floor(points[:, :3] / voxel).astype(np.int64)
+    keys -= keys.min(axis=0)
+    span = keys.max(axis=0) + 1
+    # One int64 per voxel: np.unique on rows (axis=0) is many times slower.
+    flat = (keys[:, 0] * span[1] + keys[:, 1]) * span[2] + keys[:, 2]
+    _, inv, counts = np.unique(flat, return_inverse=True, return_counts=True)
+    out = np.zeros((counts.size, 3))
+    for c in range(3):
+        out[:, c] = np.bincount(inv, weights=points[:, c], minlength=counts.size)
+    return out / counts[:, None]
+
+
+def downsample_to(points: np.ndarray, n: int = 4096, *, seed: int = 0,
+                  start_voxel: float = 0.1) -> np.ndarray:
+    """Voxel-downsample with the smallest voxel that leaves at most ``n`` points, then fill
+    to exactly ``n`` with original points drawn at random (deterministic by ``seed``)."""
+    pts = np.asarray(points, dtype=np.float64)[:, :3]
+    if pts.shape[0] == 0:
+        raise InputError("cannot make a submap from an empty cloud")
+    lo, hi = 0.0, start_voxel
+    best = voxel_downsample(pts, hi)
+    while best.shape[0] > n:
+        lo, hi = hi, hi * 2.0
+        best = voxel_downsample(pts, hi)
+    for _ in range(10):  # bisect towards the largest count that still fits
+        if lo <= 0.0 or hi - lo < 1e-3:
+            break
+        mid = 0.5 * (lo + hi)
+        cand = voxel_downsample(pts, mid)
+        if cand.shape[0] <= n:
+            hi, best = mid, cand
+        else:
+            lo = mid
+    if best.shape[0] < n:
+        rng = np.random.default_rng(seed)
+        fill = pts[rng.choice(pts.shape[0], n - best.shape[0], replace=pts.shape[0] < n)]
+        best = np.concatenate([best, fill])
+    return best
+
+
+def normalise(points: np.ndarray, mean_radius: float = 0.5) -> np.ndarray:
+    """Centre on the centroid, scale to mean distance ``mean_radius``, clip to [-1, 1]^3."""
+    c = points - points.mean(axis=0)
+    scale = np.linalg.norm(c, axis=1).mean()
+    if scale <= 0:
+        raise InputError("cannot normalise a cloud whose points all coincide")
+    out = c * (mean_radius / scale)
+    clipped = int((np.abs(out) > 1.0).any(axis=1).sum())
+    if clipped:
+        logger.debug("clipped %d of %d submap points to [-1, 1]^3", clipped, len(out))
+    return np.clip(out, -1.0, 1.0).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class Submap:
+    """A PointNetVLAD-style submap, in the orientation of its centre frame's pose."""
+
+    index: int
+    centre_frame: int
+    frames: tuple[int, int]
+    """First and last frame (inclusive) accumulated."""
+    points: np.ndarray
+    pose: np.ndarray
+
+
+def pointnetvlad_submaps(dataset: Dataset, *, length: float = 20.0, stride: float = 10.0,
+                         n_points: int = 4096, ground: Ground = "ransac",
+                         seed: int = 0) -> Iterator[Submap]:
+    """Stream PointNetVLAD submaps over a posed dataset.
+
+    Each submap accumulates the scans of ``length`` metres of trajectory, removes their
+    ground (RANSAC plane per scan by default), downsamples to ``n_points`` and normalises.
+    A new submap starts every ``stride`` metres. Only the current window is in memory.
+    """
+    poses = dataset.poses
+    if poses is None:
+        raise DataError(f"{type(dataset).__name__}: PointNetVLAD submaps need poses")
+    travelled = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(poses[:, :3, 3], axis=0), axis=1))]
+    window: deque[tuple[int, np.ndarray]] = deque()
+    next_end = length
+    k = 0
+    for i in range(len(dataset)):
+        frame = dataset[i]
+        pts = remove_ground(frame.points[:, :3], ground, seed=seed + i)
+        world = pts @ poses[i, :3, :3].T + poses[i, :3, 3]
+        window.append((i, world))
+        while travelled[i] - travelled[window[0][0]] > length:
+            window.popleft()
+        last = i == len(dataset) - 1
+        if travelled[i] + 1e-9 >= next_end or (last and k == 0):
+            yield _make_submap(k, window, poses, travelled, n_points, seed)
+            k += 1
+            next_end = travelled[i] + stride
+
+
+def _make_submap(k: int, window: deque[tuple[int, np.ndarray]], poses: np.ndarray,
+                 travelled: np.ndarray, n_points: int, seed: int) -> Submap:
+    first, last = window[0][0], window[-1][0]
+    mid_dist = 0.5 * (travelled[first] + travelled[last])
+    centre = first + int(np.argmin(np.abs(travelled[first:last + 1] - mid_dist)))
+    cloud = np.concatenate([w for _, w in window])
+    if cloud.shape[0] == 0:
+        raise DataError(f"submap {k} (frames {first}-{last}) has no points left after ground "
+                        f"removal")
+    inv = np.linalg.inv(poses[centre])
+    local = cloud @ inv[:3, :3].T + inv[:3, 3]
+    pts = normalise(downsample_to(local, n_points, seed=seed + k))
+    return Submap(k, centre, (first, last), pts, poses[centre].copy())

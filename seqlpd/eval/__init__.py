@@ -1,0 +1,1 @@
+"""Evaluation protocols: loop closure (precision-recall) and place recognition (Recall@N)."""

@@ -1,0 +1,100 @@
+"""Submaps: single scans cut to N points and the streaming PointNetVLAD recipe."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from seqlpd.core.dataset import Dataset
+from seqlpd.data.submaps import cut_scan, downsample_to, pointnetvlad_submaps, remove_ground
+from seqlpd.types import Frame
+
+
+def test_cut_scan_is_deterministic_and_exact() -> None:
+    pts = np.random.default_rng(0).normal(size=(10000, 4)).astype(np.float32)
+    a, b = cut_scan(pts, 4096, seed=3), cut_scan(pts, 4096, seed=3)
+    np.testing.assert_array_equal(a, b)
+    assert a.shape == (4096, 4) and len(np.unique(a, axis=0)) == 4096
+    assert not np.array_equal(a, cut_scan(pts, 4096, seed=4))
+
+
+def test_cut_scan_with_too_few_points_says_so(caplog: pytest.LogCaptureFixture) -> None:
+    pts = np.arange(300, dtype=np.float32).reshape(100, 3)
+    with caplog.at_level(logging.WARNING):
+        out = cut_scan(pts, 256)
+    assert out.shape == (256, 3) and len(np.unique(out, axis=0)) == 100
+    assert "fewer than 256" in caplog.text
+
+
+def _street(rng: np.random.Generator, n: int = 20000) -> np.ndarray:
+    ground = np.c_[rng.uniform(-30, 30, (n, 2)), -1.73 + 0.01 * rng.normal(size=n)]
+    walls = np.c_[rng.uniform(-30, 30, n // 4), np.full(n // 4, 8.0), rng.uniform(-1.7, 4, n // 4)]
+    return np.r_[ground, walls]
+
+
+def test_ransac_ground_removal() -> None:
+    pts = _street(np.random.default_rng(1))
+    out = remove_ground(pts, "ransac")
+    wall = out[:, 1] == 8.0
+    assert (~wall).sum() < 20  # the road is gone
+    assert wall.sum() > 0.9 * 5000  # the wall stays (but for its foot)
+
+
+def test_downsample_to_exactly_n() -> None:
+    pts = np.random.default_rng(2).uniform(-20, 20, (50000, 3))
+    out = downsample_to(pts, 4096)
+    assert out.shape == (4096, 3)
+
+
+class _Drive(Dataset):
+    """A straight 40 m drive past a wall, one scan per metre."""
+
+    name = "drive_test"
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._poses = np.tile(np.eye(4), (41, 1, 1))
+        self._poses[:, 0, 3] = np.arange(41.0)
+        self.loaded = 0
+
+    def __len__(self) -> int:
+        return 41
+
+    def __getitem__(self, i: int) -> Frame:
+        self.loaded += 1
+        rng = np.random.default_rng(i)
+        pts = _street(rng, 4000)  # a fresh street sample around the car
+        return Frame(i, pts.astype(np.float32), pose=self._poses[i])
+
+    @property
+    def poses(self) -> np.ndarray:
+        return self._poses
+
+
+def test_pointnetvlad_submaps_recipe() -> None:
+    ds = _Drive()
+    subs = list(pointnetvlad_submaps(ds, length=20.0, stride=10.0, seed=0))
+    assert ds.loaded == 41  # each scan read once, in a stream
+    assert len(subs) == 3
+    for s in subs:
+        assert s.points.shape == (4096, 3) and s.points.dtype == np.float32
+        np.testing.assert_allclose(s.points.mean(axis=0), 0.0, atol=0.02)
+        assert np.linalg.norm(s.points, axis=1).mean() == pytest.approx(0.5, abs=0.01)
+        assert np.abs(s.points).max() <= 1.0
+        assert s.frames[1] - s.frames[0] == 20
+    again = list(pointnetvlad_submaps(_Drive(), length=20.0, stride=10.0, seed=0))
+    np.testing.assert_array_equal(subs[1].points, again[1].points)
+
+
+def test_submaps_of_real_kitti() -> None:
+    path = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "kitti_scans"
+    if not path.is_dir():
+        pytest.skip(f"real data not found at {path}")
+    from seqlpd.data.kitti import KittiOdometry
+
+    ds = KittiOdometry(path=str(path / "sequences" / "00"), published_tr=True, partial=True)
+    subs = list(pointnetvlad_submaps(ds, length=5.0, stride=5.0))
+    assert len(subs) == 1 and subs[0].points.shape == (4096, 3)
