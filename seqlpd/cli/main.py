@@ -19,6 +19,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "seqlpd.cli.check_plugin",
     "seqlpd.cli.data",
     "seqlpd.cli.synth",
+    "seqlpd.cli.ablate",
+    "seqlpd.cli.train",
 )
 
 app = typer.Typer(name="seqlpd", no_args_is_help=True, add_completion=False,

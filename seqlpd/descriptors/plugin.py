@@ -8,6 +8,14 @@ from seqlpd.plugins.hookspecs import Register, hookimpl
 @hookimpl
 def register_descriptors(register: Register) -> None:
     """Register M2DP and the learned descriptors (whose torch import is deferred)."""
+    from seqlpd.descriptors.learned import (
+        LPDLightDescriptor,
+        LPDNetDescriptor,
+        PointNetVLADDescriptor,
+    )
     from seqlpd.descriptors.m2dp import M2DP
 
     register(M2DP)
+    register(PointNetVLADDescriptor)
+    register(LPDLightDescriptor)
+    register(LPDNetDescriptor)

@@ -1,0 +1,19 @@
+# PointNetVLAD with the paper's recipe shape: lazy quadruplet, 2 positives / 18 negatives,
+# Adam 5e-5 x 0.9^(epoch//5) floored at 1e-5, 4096-point submaps. Needs a GPU for a
+# useful number of epochs (one step costs seconds on 2 CPU cores).
+architecture: pointnetvlad
+model: {output_dim: 256}
+data:
+  source: sim
+  train_seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+  val_seeds: [1000, 1001]
+  runs: 2
+  frames: 300
+  num_points: 4096
+loss: {kind: quadruplet, margin1: 0.5, margin2: 0.2, positive: closest}
+positives: 2
+negatives: 18
+hard_negatives: 10
+epochs: 20
+device: auto
+out: runs/pointnetvlad

@@ -1,0 +1,49 @@
+"""PointNetVLAD (Uy and Lee, CVPR 2018) as in the original TensorFlow model."""
+
+from __future__ import annotations
+
+import itertools
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from seqlpd.nn.netvlad import NetVLAD
+from seqlpd.nn.tnet import TNet
+
+
+def point_convs(channels: list[int], *, bn: bool = False) -> nn.Sequential:
+    """Shared per-point 1x1 convs with ReLU (BN optional: the original main convs have none)."""
+    layers: list[nn.Module] = []
+    for a, b in itertools.pairwise(channels):
+        layers.append(nn.Conv1d(a, b, 1))
+        if bn:
+            layers.append(nn.BatchNorm1d(b))
+        layers.append(nn.ReLU(inplace=True))
+    return nn.Sequential(*layers)
+
+
+class PointNetVLAD(nn.Module):
+    """3x3 input T-Net, conv 64-64, 64x64 feature T-Net, conv 64-128-1024, NetVLAD-64 to 256.
+
+    About 19.78 M parameters at the defaults, almost all in the 65536 x 256 projection.
+    """
+
+    architecture = "pointnetvlad"
+
+    def __init__(self, output_dim: int = 256, clusters: int = 64, gating: bool = True) -> None:
+        super().__init__()
+        self.input_tnet = TNet(3)
+        self.mlp1 = point_convs([3, 64, 64])
+        self.feature_tnet = TNet(64)
+        self.mlp2 = point_convs([64, 64, 128, 1024])
+        self.vlad = NetVLAD(1024, clusters, output_dim, gating)
+
+    def forward(self, points: torch.Tensor) -> torch.Tensor:
+        """``(B, N, 3)`` clouds to ``(B, output_dim)`` L2-normalised descriptors."""
+        x = points[..., :3].transpose(1, 2)
+        x = torch.bmm(self.input_tnet(x).transpose(1, 2), x)
+        x = self.mlp1(x)
+        x = torch.bmm(self.feature_tnet(x).transpose(1, 2), x)
+        x = F.normalize(self.mlp2(x).transpose(1, 2), dim=2)   # per point, contiguous
+        return F.normalize(self.vlad(x), dim=1)

@@ -1,0 +1,1 @@
+"""Training the learned descriptors (imports torch: load only when training)."""

@@ -1,0 +1,103 @@
+"""The training configuration (``seqlpd train CONFIG``), validated with pydantic."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from seqlpd.errors import ConfigError
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class DataConfig(_Strict):
+    """Where the places come from; train and validation worlds must not share seeds."""
+
+    source: Literal["toy", "sim"] = "toy"
+    train_seeds: list[int] = Field(default_factory=lambda: [0, 1, 2, 3])
+    val_seeds: list[int] = Field(default_factory=lambda: [1000, 1001])
+    runs: int = Field(2, ge=2)
+    places: int = Field(40, ge=4, description="toy: submaps per run")
+    frames: int = Field(300, ge=10, description="sim: scans per drive")
+    num_points: int = Field(4096, ge=32)
+    positive_radius: float = 10.0
+    negative_radius: float = 50.0
+
+
+class LossConfig(_Strict):
+    """Lazy quadruplet (default) or lazy triplet loss."""
+
+    kind: Literal["quadruplet", "triplet"] = "quadruplet"
+    margin1: float = 0.5
+    margin2: float = 0.2
+    positive: Literal["closest", "farthest"] = "closest"
+
+
+class OptimConfig(_Strict):
+    """Adam with ``lr * decay^(epoch // decay_every)``, floored at ``min_lr``."""
+
+    lr: float = 5e-5
+    decay: float = 0.9
+    decay_every: int = Field(5, ge=1)
+    min_lr: float = 1e-5
+
+
+class TrainConfig(_Strict):
+    """Everything one training run needs."""
+
+    architecture: Literal["pointnetvlad", "lpd_light", "lpd_net"] = "lpd_light"
+    model: dict[str, Any] = Field(default_factory=lambda: {"output_dim": 256})
+    data: DataConfig = Field(default_factory=DataConfig)
+    loss: LossConfig = Field(default_factory=LossConfig)
+    optim: OptimConfig = Field(default_factory=OptimConfig)
+    positives: int = Field(2, ge=1)
+    negatives: int = Field(18, ge=1)
+    hard_negatives: int = Field(0, ge=0, description="of the negatives, mined from cached "
+                                "embeddings refreshed every epoch")
+    queries_per_step: int = Field(1, ge=1)
+    epochs: int = Field(20, ge=1)
+    steps_per_epoch: int | None = Field(None, ge=1, description="default: every query once")
+    seed: int = 0
+    device: Literal["auto", "cpu", "cuda"] = "auto"
+    threads: int | None = Field(None, ge=1)
+    validate_every: int = Field(1, ge=0, description="epochs between validations; 0: never")
+    out: str = "runs/train"
+    progress: bool = True
+
+
+def load_train_config(path: str | os.PathLike[str],
+                      overrides: dict[str, Any] | None = None) -> TrainConfig:
+    """Read and validate a YAML training config; errors name the file and key."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError("training config does not exist", file=str(p))
+    try:
+        raw = yaml.safe_load(p.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"not valid YAML: {exc}", file=str(p)) from exc
+    if not isinstance(raw, dict):
+        raise ConfigError(f"expected a mapping at the top level, got {type(raw).__name__}",
+                          file=str(p))
+    raw.update(overrides or {})
+    return parse_train_config(raw, file=str(p))
+
+
+def parse_train_config(raw: dict[str, Any], file: str | None = None) -> TrainConfig:
+    """Validate a config mapping."""
+    try:
+        cfg = TrainConfig(**raw)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        key = ".".join(str(x) for x in err["loc"])
+        raise ConfigError(f"{err['msg']} (got {err.get('input')!r})", file=file, key=key) from exc
+    overlap = set(cfg.data.train_seeds) & set(cfg.data.val_seeds)
+    if overlap:
+        raise ConfigError(f"validation worlds must be held out, but seeds {sorted(overlap)} "
+                          f"are also training seeds", file=file, key="data.val_seeds")
+    return cfg

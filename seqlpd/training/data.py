@@ -1,0 +1,146 @@
+"""Place sets for training and evaluation: submaps with positions, run and world ids.
+
+Two sources:
+
+``toy``
+    Procedural worlds made here (boxes and poles beside a winding road, surfaces sampled
+    directly, no ray casting): fast enough for tests and CPU smoke training.
+``sim``
+    Cached drives of :mod:`seqlpd.sim` (KITTI layout), read with the KITTI reader and cut
+    into PointNetVLAD submaps; each drive is split in time into runs.
+
+Worlds are placed 100 km apart, so that places of different worlds are always negatives.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from seqlpd.data.submaps import normalise
+from seqlpd.errors import DataError
+
+logger = logging.getLogger(__name__)
+
+WORLD_SPACING = 100_000.0
+
+
+@dataclass
+class PlaceSet:
+    """``clouds`` ``(M, N, 3)`` float32 normalised submaps at ``positions`` ``(M, 2)``."""
+
+    clouds: np.ndarray
+    positions: np.ndarray
+    run: np.ndarray
+    world: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.clouds)
+
+    def runs_of(self, world: int) -> list[np.ndarray]:
+        """Indices of each run of ``world``, in run order."""
+        sel = self.world == world
+        return [np.flatnonzero(sel & (self.run == r)) for r in np.unique(self.run[sel])]
+
+
+def _road(rng: np.random.Generator, length: float, step: float = 1.0) -> np.ndarray:
+    heading = rng.uniform(0, 2 * np.pi)
+    turn = np.cumsum(rng.normal(0, 0.04, int(length / step)))
+    ang = heading + np.convolve(turn, np.ones(15) / 15, "same")
+    return np.cumsum(np.stack([np.cos(ang), np.sin(ang)], 1) * step, axis=0)
+
+
+def _surfaces(rng: np.random.Generator, road: np.ndarray, density: float) -> np.ndarray:
+    """Points on the boxes and poles of one world, ``(P, 3)``."""
+    pts = []
+    n_obj = int(len(road) * density)
+    anchor = road[rng.integers(0, len(road), n_obj)]
+    side = rng.choice([-1, 1], n_obj) * rng.uniform(6, 25, n_obj)
+    ang = rng.uniform(0, 2 * np.pi, n_obj)
+    centres = anchor + np.stack([np.cos(ang), np.sin(ang)], 1) * side[:, None]
+    # Keep the road itself free.
+    centres = centres[cKDTree(road).query(centres)[0] > 4.0]
+    for c in centres:
+        if rng.random() < 0.5:   # a building: four walls and a roof
+            w, d, h = rng.uniform(3, 15), rng.uniform(3, 15), rng.uniform(3, 12)
+            yaw = rng.uniform(0, np.pi)
+            m = int(w * d + 2 * (w + d) * h)
+            u = rng.uniform(-0.5, 0.5, (m, 3)) * [w, d, h]
+            face = rng.integers(0, 5, m)
+            u[face == 0, 0], u[face == 1, 0] = -w / 2, w / 2
+            u[face == 2, 1], u[face == 3, 1] = -d / 2, d / 2
+            u[face == 4, 2] = h / 2
+            u[:, 2] += h / 2
+            r = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+            u[:, :2] = u[:, :2] @ r.T
+        else:                    # a pole or tree trunk
+            rad, h = rng.uniform(0.1, 1.0), rng.uniform(2, 9)
+            m = int(40 * h)
+            t = rng.uniform(0, 2 * np.pi, m)
+            u = np.stack([rad * np.cos(t), rad * np.sin(t), rng.uniform(0, h, m)], 1)
+        pts.append(u + np.array([c[0], c[1], 0.0]))
+    return np.concatenate(pts)
+
+
+def toy_places(seeds: list[int], *, runs: int = 2, places: int = 40, stride: float = 5.0,
+               num_points: int = 1024, radius: float = 25.0, density: float = 0.6,
+               noise: float = 0.05) -> PlaceSet:
+    """Procedural worlds: ``runs`` drives of ``places`` submaps each, per world seed."""
+    clouds, pos, run_id, world_id = [], [], [], []
+    for w, seed in enumerate(seeds):
+        rng = np.random.default_rng([seed, 7])
+        road = _road(rng, places * stride + 2 * radius)
+        surf = _surfaces(rng, road, density)
+        tree = cKDTree(surf[:, :2])
+        for r in range(runs):
+            rr = np.random.default_rng([seed, 7, r + 1])
+            keep = rr.random(len(surf)) > 0.1        # some change between runs
+            start = rr.uniform(0, stride)
+            for i in range(places):
+                k = int(radius + start + i * stride)
+                p = road[k] + rr.normal(0, 1.0, 2)
+                head = np.arctan2(*(road[k + 1] - road[k - 1])[::-1]) + rr.normal(0, 0.1)
+                idx = np.asarray(tree.query_ball_point(p, radius), dtype=np.int64)
+                idx = idx[keep[idx]]
+                if idx.size < 50:
+                    raise DataError(f"toy world {seed}: only {idx.size} points near place {i}; "
+                                    f"raise density")
+                pick = rr.choice(idx, num_points, replace=idx.size < num_points)
+                local = surf[pick] - np.array([p[0], p[1], 0.0])
+                c, s = np.cos(-head), np.sin(-head)
+                local[:, :2] = local[:, :2] @ np.array([[c, -s], [s, c]]).T
+                local += rr.normal(0, noise, local.shape)
+                clouds.append(normalise(local))
+                pos.append(p + np.array([w * WORLD_SPACING, 0.0]))
+                run_id.append(r)
+                world_id.append(w)
+    return PlaceSet(np.stack(clouds).astype(np.float32), np.asarray(pos), np.asarray(run_id),
+                    np.asarray(world_id))
+
+
+def sim_places(seeds: list[int], *, runs: int = 2, frames: int = 300, num_points: int = 4096,
+               route: str = "procedural", sensor: str = "vlp16") -> PlaceSet:
+    """Drives of :mod:`seqlpd.sim` (cached), cut into PointNetVLAD submaps (20 m, every 10 m).
+
+    One drive per world seed; its frames are split in time into ``runs`` equal parts, so
+    that run ``r`` revisits what earlier runs saw wherever the route loops back.
+    """
+    from seqlpd.data.kitti import KittiOdometry
+    from seqlpd.data.submaps import pointnetvlad_submaps
+    from seqlpd.sim import cached_sequence
+
+    clouds, pos, run_id, world_id = [], [], [], []
+    for w, seed in enumerate(seeds):
+        path = cached_sequence(seed=seed, frames=frames, route=route, sensor=sensor)
+        ds = KittiOdometry(path=str(path))
+        for sm in pointnetvlad_submaps(ds, n_points=num_points, seed=seed):
+            clouds.append(sm.points.astype(np.float32))
+            pos.append(sm.pose[:2, 3] + np.array([w * WORLD_SPACING, 0.0]))
+            run_id.append(min(sm.centre_frame * runs // len(ds), runs - 1))
+            world_id.append(w)
+    if not clouds:
+        raise DataError(f"simulated worlds {seeds} gave no submaps; simulate more frames")
+    return PlaceSet(np.stack(clouds), np.asarray(pos), np.asarray(run_id), np.asarray(world_id))

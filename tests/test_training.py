@@ -1,0 +1,92 @@
+"""Losses, tuple sampling, the schedule, checkpoints/resume and a tiny training run."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from seqlpd.data.groundtruth import training_tuples  # noqa: E402
+from seqlpd.errors import ConfigError  # noqa: E402
+from seqlpd.training.config import parse_train_config  # noqa: E402
+from seqlpd.training.losses import lazy_quadruplet_loss, lazy_triplet_loss  # noqa: E402
+from seqlpd.training.trainer import learning_rate, train  # noqa: E402
+from seqlpd.training.tuples import TupleSampler  # noqa: E402
+
+TINY = {"architecture": "lpd_light", "model": {"output_dim": 16, "clusters": 4},
+        "data": {"train_seeds": [0, 1], "val_seeds": [100, 101], "places": 12,
+                 "num_points": 128},
+        "negatives": 4, "epochs": 1, "steps_per_epoch": 2, "optim": {"lr": 1e-3},
+        "device": "cpu", "progress": False}
+
+
+def test_losses_by_hand() -> None:
+    q = torch.tensor([[0.0, 0.0]])
+    pos = torch.tensor([[[1.0, 0.0], [0.0, 2.0]]])          # squared distances 1 and 4
+    neg = torch.tensor([[[1.2, 0.0], [3.0, 0.0]]])          # 1.44 and 9
+    other = torch.tensor([[1.0, 0.0]])                       # to negatives: 0.04 and 4
+    # closest: max(0.5 + 1 - 1.44, 0.5 + 1 - 9)_+ = 0.06; second: 0.2 + 1 - 0.04 = 1.16
+    assert lazy_triplet_loss(q, pos, neg).item() == pytest.approx(0.06, abs=1e-6)
+    assert lazy_quadruplet_loss(q, pos, neg, other).item() == pytest.approx(1.22, abs=1e-6)
+    # farthest positive: 0.5 + 4 - 1.44 = 3.06
+    assert lazy_triplet_loss(q, pos, neg, positive="farthest").item() == pytest.approx(3.06)
+    far = neg * 10
+    assert lazy_triplet_loss(q, pos, far).item() == 0.0
+
+
+def test_sampler_respects_radii_and_mines_hard_negatives() -> None:
+    pos = np.c_[np.arange(60) * 5.0, np.zeros(60)]
+    t = training_tuples(pos, 10, 50)
+    s = TupleSampler(t, positives=2, negatives=6, hard=3, seed=0)
+    emb = np.c_[np.arange(60.0), np.zeros(60)]
+    s.set_embeddings(emb)
+    for q in (0, 30, 59):
+        tup = s.sample(q)
+        assert np.all(np.abs(pos[tup.positives, 0] - pos[q, 0]) <= 10)
+        assert np.all(np.abs(pos[tup.negatives, 0] - pos[q, 0]) > 50)
+        assert len(set(tup.negatives.tolist())) == 6
+        assert abs(pos[tup.other, 0] - pos[q, 0]) > 50
+        for n in tup.negatives:
+            assert abs(pos[tup.other, 0] - pos[n, 0]) > 10
+        d = np.abs(emb[t.negatives(q), 0] - q)
+        assert set(np.abs(emb[tup.negatives[:3], 0] - q)) == set(np.sort(d)[:3])
+
+
+def test_schedule_and_config_errors() -> None:
+    cfg = parse_train_config({})
+    assert learning_rate(cfg, 0) == 5e-5
+    assert learning_rate(cfg, 5) == pytest.approx(4.5e-5)
+    assert learning_rate(cfg, 200) == 1e-5
+    with pytest.raises(ConfigError, match="held out"):
+        parse_train_config({"data": {"train_seeds": [1, 2], "val_seeds": [2]}})
+    with pytest.raises(ConfigError, match="negatves"):
+        parse_train_config({"negatves": 3})
+
+
+def test_tiny_run_checkpoints_and_resumes(tmp_path: Path) -> None:
+    cfg = parse_train_config({**TINY, "out": str(tmp_path)})
+    res = train(cfg)
+    assert len(res.history) == 1 and np.isfinite(res.history[0]["loss"])
+    assert "recall@1" in res.untrained and (tmp_path / "last.pt").is_file()
+    more = parse_train_config({**TINY, "out": str(tmp_path), "epochs": 2})
+    res2 = train(more, resume=True)
+    assert [h["epoch"] for h in res2.history] == [0, 1]
+    assert res2.untrained == res.untrained
+
+
+@pytest.mark.slow
+def test_training_beats_untrained(tmp_path: Path) -> None:
+    cfg = parse_train_config({
+        "architecture": "lpd_light", "model": {"output_dim": 32, "clusters": 8},
+        "data": {"train_seeds": [0, 1, 2], "val_seeds": [100, 101], "places": 20,
+                 "num_points": 256},
+        "negatives": 6, "epochs": 3, "steps_per_epoch": 10,
+        "optim": {"lr": 1e-3, "min_lr": 1e-4}, "device": "cpu", "progress": False,
+        "out": str(tmp_path)})
+    res = train(cfg)
+    losses = [h["loss"] for h in res.history]
+    assert losses[-1] < losses[0]
+    assert res.history[-1]["recall@1"] > res.untrained["recall@1"]
