@@ -35,11 +35,13 @@ _PUBLIC: dict[str, str] = {
     "RegistryError": "seqlpd.errors",
     # plugins and construction
     "hookimpl": "seqlpd.plugins.hookspecs",
+    "Register": "seqlpd.plugins.hookspecs",
     "build": "seqlpd.plugins.registry",
     "get_registry": "seqlpd.plugins.registry",
     # pipelines
     "load_config": "seqlpd.config.loader",
     "Pipeline": "seqlpd.pipeline.pipeline",
+    "LoopDetector": "seqlpd.online.detector",
 }
 
 __all__ = ["__version__", *_PUBLIC]
@@ -67,7 +69,8 @@ if TYPE_CHECKING:
     from seqlpd.core.matcher import Matcher
     from seqlpd.core.verifier import Verification, Verifier
     from seqlpd.errors import ConfigError, DataError, InputError, RegistryError, SeqlpdError
+    from seqlpd.online.detector import LoopDetector
     from seqlpd.pipeline.pipeline import Pipeline
-    from seqlpd.plugins.hookspecs import hookimpl
+    from seqlpd.plugins.hookspecs import Register, hookimpl
     from seqlpd.plugins.registry import build, get_registry
     from seqlpd.types import Candidate, Closure, ClusterResult, Frame, MatchResult

@@ -87,3 +87,5 @@ class Closure:
     accepted: bool
     reverse: bool = False
     relative_pose: np.ndarray | None = None
+    fitness: float | None = None
+    """The verifier's fitness (inlier ratio) for verified closures."""

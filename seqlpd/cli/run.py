@@ -36,10 +36,24 @@ def run_cmd(
     config: str = typer.Argument(..., help="pipeline YAML (path or built-in name)"),
     data: str | None = typer.Option(None, "--data", help="dataset path, overrides the config"),
     out: Path = typer.Option(Path("results"), "--out", help="results root folder"),
+    online: bool = typer.Option(False, "--online", help="feed frames one by one through "
+                                "seqlpd.LoopDetector (as a SLAM system would)"),
+    threshold: float | None = typer.Option(None, "--threshold", help="online: accept scores "
+                                           ">= this"),
+    verifier: str | None = typer.Option(None, "--verifier", help="online: verifier (e.g. gicp)"),
 ) -> None:
     """Run a pipeline and write its results under OUT/<name>/<timestamp>/."""
     from seqlpd.pipeline import Pipeline
 
+    if online:
+        from seqlpd.online.stream import run_online
+
+        with user_errors():
+            folder, m = run_online(config, data, out, verifier=verifier, threshold=threshold,
+                                   recluster="sync")
+        typer.echo(f"{m['n_closures']} closures over {m['n_frames']} frames, "
+                   f"{m['ms_per_frame']['median']:.1f} ms/frame median; results in {folder}")
+        return
     with user_errors():
         pipe = Pipeline.from_config(config)
         res = pipe.run(pipe.open_dataset(data), out=out)

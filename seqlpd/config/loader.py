@@ -7,7 +7,6 @@ list the available ones. A config never executes code: there are no import paths
 from __future__ import annotations
 
 import copy
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +21,7 @@ from seqlpd.errors import ConfigError, RegistryError, did_you_mean
 def builtin_config_dir() -> Path:
     """Folder of the configs shipped with seqlpd (the repository's ``configs/``, linked into
     the package as ``seqlpd/configs`` so that wheels carry it)."""
-    return Path(str(resources.files("seqlpd"))) / "configs"
+    return Path(__file__).resolve().parents[1] / "configs"
 
 
 def find_config(ref: str | Path, *, relative_to: Path | None = None) -> Path:

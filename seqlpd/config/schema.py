@@ -6,6 +6,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from seqlpd.online.params import OnlineParams
+
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
@@ -49,9 +51,12 @@ class PipelineConfig(_Strict):
     descriptor: ComponentBlock
     clusterer: ComponentBlock | None = None
     matcher: ComponentBlock
+    verifier: ComponentBlock | None = None
     search: SearchConfig = Field(default_factory=lambda: SearchConfig())
     evaluation: EvaluationConfig = Field(default_factory=lambda: EvaluationConfig())
     runtime: RuntimeConfig = Field(default_factory=lambda: RuntimeConfig())
+    online: OnlineParams = Field(default_factory=lambda: OnlineParams(),
+                                 description="settings of the online LoopDetector")
 
     @model_validator(mode="after")
     def _coarse_needs_clusters(self) -> PipelineConfig:
@@ -67,4 +72,5 @@ COMPONENT_KEYS: dict[str, str] = {
     "descriptor": "descriptor",
     "clusterer": "clusterer",
     "matcher": "matcher",
+    "verifier": "verifier",
 }

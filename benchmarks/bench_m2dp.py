@@ -1,0 +1,97 @@
+"""M2DP speed: seqlpd's vectorised M2DP against PyPI ``m2dp`` 0.1.2, side by side in one run.
+
+    pip install m2dp==0.1.2 --no-deps   # the baseline, for benchmarking only (needs sklearn)
+    python benchmarks/bench_m2dp.py [--repeats 15]
+
+Both run on the same real KITTI clouds (4096-point cuts and full ~124k-point scans from
+../shared/data), interleaved call by call so that load from other processes hits both alike.
+Prints median ms per cloud and the ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import os
+import platform
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from seqlpd.descriptors.m2dp import M2DP
+
+SCANS = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "kitti_scans" / "sequences"
+
+
+def load(seq: str, frame: int, n_points: int | None) -> np.ndarray:
+    """A KITTI scan's xyz as float64, cut to ``n_points`` random points when given."""
+    pts = np.fromfile(SCANS / seq / "velodyne" / f"{frame:06d}.bin", dtype=np.float32)
+    xyz = pts.reshape(-1, 4)[:, :3].astype(np.float64)
+    if n_points is not None:
+        xyz = xyz[np.random.default_rng(frame).choice(len(xyz), n_points, replace=False)]
+    return xyz
+
+
+def timed(fn: Callable[[], object]) -> float:
+    start = time.perf_counter()
+    fn()
+    return (time.perf_counter() - start) * 1e3
+
+
+def machine() -> str:
+    try:
+        import torch
+        threads = str(torch.get_num_threads())
+    except ImportError:
+        threads = "torch not installed"
+    affinity = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else "?"
+    return (f"{platform.processor() or platform.machine()}, cpu_count={os.cpu_count()}, "
+            f"usable cpus={affinity}, torch threads={threads} (unused here), "
+            f"numpy {np.__version__}, python {platform.python_version()}")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=15, help="timed calls per cloud and method")
+    args = parser.parse_args()
+    try:
+        import m2dp as pypi_m2dp
+    except ImportError:
+        print("PyPI m2dp is not installed: pip install m2dp==0.1.2 --no-deps", file=sys.stderr)
+        return 2
+    if not SCANS.exists():
+        print(f"real KITTI scans not found at {SCANS}", file=sys.stderr)
+        return 2
+    ours = M2DP()
+    print(f"machine: {machine()}")
+    print(f"baseline: PyPI m2dp {getattr(pypi_m2dp, '__version__', '0.1.2 (no __version__)')}")
+    cases = [("4096 points", [load(s, f, 4096) for s, f in (("00", 0), ("00", 5), ("05", 2))]),
+             ("full scan", [load("00", 0, None), load("05", 9, None)])]
+    print(f"{'clouds':<12} {'points':>8} {'seqlpd ms':>10} {'PyPI ms':>9} {'ratio':>7} "
+          f"{'max |diff|':>11}")
+    for label, clouds in cases:
+        t_ours: list[float] = []
+        t_pypi: list[float] = []
+        diff = 0.0
+        for cloud in clouds:
+            mine = ours.describe_one(cloud)
+            theirs = np.asarray(pypi_m2dp.M2DP(cloud)[0])
+            # PyPI leaves the SVD sign open: compare after giving it seqlpd's sign convention.
+            theirs = theirs * (1.0 if theirs.sum() >= 0 else -1.0)
+            diff = max(diff, float(np.abs(mine - theirs).max()))
+            for _ in range(args.repeats):
+                t_ours.append(timed(functools.partial(ours.describe_one, cloud)))
+                t_pypi.append(timed(functools.partial(pypi_m2dp.M2DP, cloud)))
+        mo, mp = float(np.median(t_ours)), float(np.median(t_pypi))
+        npts = int(np.median([len(c) for c in clouds]))
+        print(f"{label:<12} {npts:>8} {mo:>10.2f} {mp:>9.2f} {mp / mo:>6.1f}x {diff:>11.2e}")
+    print(f"(medians over {args.repeats} interleaved calls per cloud; the machine is shared, "
+          f"so expect about +-30% run to run)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,109 @@
+"""Per-frame time of the whole online step (describe, search, sequence match, verification)
+on the simulated demo drive, fed frame by frame through ``seqlpd.LoopDetector.add``; plus the
+precision of the accepted closures and the pose errors of the verified ones against ground truth.
+
+    python benchmarks/bench_online.py                       # M2DP, then LPD-Light if it builds
+    python benchmarks/bench_online.py --descriptors m2dp --frames 300
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from seqlpd.online import LoopDetector
+from seqlpd.plugins.registry import build
+
+
+def pose_errors(closures: list[Any], poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotation (degrees) and translation (m) errors of verified closures' relative poses."""
+    rot, trans = [], []
+    for c in closures:
+        if c.relative_pose is None:
+            continue
+        gt = np.linalg.inv(poses[c.match]) @ poses[c.query]
+        d = np.linalg.inv(gt) @ c.relative_pose
+        rot.append(np.degrees(np.arccos(np.clip((np.trace(d[:3, :3]) - 1) / 2, -1, 1))))
+        trans.append(np.linalg.norm(c.relative_pose[:3, 3] - gt[:3, 3]))
+    return np.asarray(rot), np.asarray(trans)
+
+
+def run(descriptor: str, dataset: Any, frames: int, verifier: str, radius: float
+        ) -> dict[str, Any]:
+    """Feed ``frames`` frames; return timing, precision/recall and pose errors."""
+    from seqlpd.data.groundtruth import loop_ground_truth
+
+    cfg: dict[str, Any] = {"name": f"online_{descriptor}", "descriptor": {"type": descriptor},
+                           "clusterer": {"type": "kmeans_elbow",
+                                         "params": {"k_min": 2, "k_max": 40}},
+                           "matcher": {"type": "seqslam", "params": {
+                               "ds": 10, "contrast_window": 10, "exclude_recent": 50}},
+                           "search": {"mode": "coarse_to_fine", "top_clusters": 3}}
+    det = LoopDetector.from_config(cfg, verifier=verifier, recluster="background",
+                                   min_cluster_frames=100, recluster_every=200)
+    ms = np.empty(frames)
+    for i in range(frames):
+        f = dataset[i]
+        t0 = time.perf_counter()
+        det.add(f.points, timestamp=f.timestamp, pose=f.pose)
+        ms[i] = (time.perf_counter() - t0) * 1000
+    det.close()
+    poses = dataset.poses[:frames]
+    gt = loop_ground_truth(poses, radius=radius, min_gap_frames=50)
+    cl = det.closures
+    correct = np.array([bool(gt.is_match(np.array([c.query]), np.array([c.match]))[0])
+                        for c in cl], bool)
+    loops = int(gt.query_has_loop.sum())
+    hit = len({c.query for c, ok in zip(cl, correct, strict=True) if ok})
+    rot, trans = pose_errors([c for c, ok in zip(cl, correct, strict=True) if ok], poses)
+    out = {"descriptor": descriptor, "frames": frames, "verifier": verifier,
+           "ms_median": float(np.median(ms)), "ms_p95": float(np.percentile(ms, 95)),
+           "closures": len(cl), "correct": int(correct.sum()),
+           "precision": float(correct.mean()) if len(cl) else float("nan"),
+           "recall": hit / loops if loops else float("nan"), "queries_with_loop": loops,
+           "reverse_closures": int(sum(c.reverse for c in cl)),
+           "rot_err_deg_median": float(np.median(rot)) if rot.size else None,
+           "rot_err_deg_max": float(rot.max()) if rot.size else None,
+           "trans_err_m_median": float(np.median(trans)) if trans.size else None,
+           "trans_err_m_max": float(trans.max()) if trans.size else None,
+           "stats": vars(det.stats)}
+    print(json.dumps(out, indent=1), flush=True)
+    return out
+
+
+def main() -> None:
+    """Parse arguments and run each descriptor."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--descriptors", nargs="+", default=["m2dp", "lpd_light"])
+    ap.add_argument("--frames", type=int, default=0, help="0 = the whole drive")
+    ap.add_argument("--verifier", default="gicp")
+    ap.add_argument("--radius", type=float, default=4.0)
+    ap.add_argument("--json", type=Path)
+    args = ap.parse_args()
+    import torch
+
+    print(f"machine: {os.cpu_count()} CPUs (shared with other jobs: medians), torch threads "
+          f"{torch.get_num_threads()}")
+    ds = build("dataset", "sim", route="demo", seed=7)
+    n = len(ds) if args.frames == 0 else min(args.frames, len(ds))
+    rows = []
+    for name in args.descriptors:
+        try:
+            rows.append(run(name, ds, n, args.verifier, args.radius))
+        except Exception as exc:  # a descriptor without weights must not hide the others
+            print(f"{name}: not run: {type(exc).__name__}: {exc}")
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,125 @@
+"""Scan Context speed: the vectorised plugin against a pure-Python loop, in the same run.
+
+The baseline is written the way the popular pure-Python Scan Context is (one Python step per
+point to build the descriptor; one per shift and per column for the distance), so the ratio
+shows what vectorising buys. Run: ``python benchmarks/bench_scancontext.py [--scan FILE.bin]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_SCANS = REPO.parent / "shared" / "data" / "kitti_scans" / "sequences" / "00" / "velodyne"
+
+
+def loop_descriptor(cloud: np.ndarray, rings: int = 20, sectors: int = 60,
+                    max_range: float = 80.0, h: float = 2.0) -> np.ndarray:
+    """Baseline: bin one point at a time."""
+    desc = np.zeros((rings, sectors))
+    seen = np.zeros((rings, sectors), dtype=bool)
+    for x, y, z in cloud[:, :3].tolist():
+        r = (x * x + y * y) ** 0.5
+        if r >= max_range:
+            continue
+        theta = np.degrees(np.arctan2(y, x)) % 360.0
+        i = min(int(r / (max_range / rings)), rings - 1)
+        j = min(int(theta / (360.0 / sectors)), sectors - 1)
+        if not seen[i, j] or z + h > desc[i, j]:
+            desc[i, j], seen[i, j] = z + h, True
+    return desc
+
+
+def loop_distance(a: np.ndarray, b: np.ndarray) -> tuple[float, int]:
+    """Baseline: roll one column at a time and loop over columns."""
+    best, best_shift = -np.inf, 0
+    for s in range(a.shape[1]):
+        rb = np.roll(b, s, axis=1)
+        total, n = 0.0, 0
+        for j in range(a.shape[1]):
+            if not a[:, j].any() or not rb[:, j].any():
+                continue
+            norms = np.linalg.norm(a[:, j]) * np.linalg.norm(rb[:, j])
+            total += float(a[:, j] @ rb[:, j] / norms)
+            n += 1
+        sim = total / n if n else 0.0
+        if sim > best:
+            best, best_shift = sim, s
+    return 1.0 - best, best_shift
+
+
+def median_ms(fn: Callable[[], object], reps: int) -> float:
+    """Median wall time of ``fn`` in milliseconds, after one warm-up call."""
+    fn()
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        fn()
+        times.append((time.perf_counter() - t0) * 1e3)
+    return statistics.median(times)
+
+
+def main() -> None:
+    """Time describe, one distance, a 10-candidate distance and a whole match query."""
+    from seqlpd_scancontext import ScanContext, ScanContextMatcher, scan_context_distance
+
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--scan", type=Path, default=DEFAULT_SCANS / "000000.bin")
+    ap.add_argument("--other", type=Path, default=DEFAULT_SCANS / "000005.bin")
+    args = ap.parse_args()
+    for path in (args.scan, args.other):
+        if not path.exists():
+            raise SystemExit(f"scan not found: {path} (real KITTI scans live in "
+                             f"../shared/data/kitti_scans)")
+    a = np.fromfile(args.scan, dtype=np.float32).reshape(-1, 4)
+    b = np.fromfile(args.other, dtype=np.float32).reshape(-1, 4)
+    try:
+        import torch
+        threads = str(torch.get_num_threads())
+    except ImportError:
+        threads = "n/a (torch not installed)"
+    print(f"machine: {os.cpu_count()} CPUs, torch threads {threads}, numpy {np.__version__}, "
+          f"load average {os.getloadavg()[0]:.1f} (timings scale with it)")
+    print(f"scan: {args.scan} ({len(a)} points)")
+
+    sc = ScanContext()
+    da, db = sc.describe([a, b])
+    ref = loop_descriptor(a)
+    assert np.allclose(ref, da.reshape(20, 60), atol=1e-4), "vectorised != loop descriptor"
+    ra, rb = da.reshape(20, 60).astype(np.float64), db.reshape(20, 60).astype(np.float64)
+    want, _ = loop_distance(ra, rb)
+    got, _ = scan_context_distance(da, db)
+    assert abs(want - got) < 1e-4, f"distance mismatch {want} vs {got}"
+
+    rows = []
+    base = median_ms(lambda: loop_descriptor(a), 3)
+    fast = median_ms(lambda: sc.describe([a]), 30)
+    rows.append(("describe one full scan", base, fast))
+    base_d = median_ms(lambda: loop_distance(ra, rb), 5)
+    fast_d = median_ms(lambda: scan_context_distance(da, db), 300)
+    rows.append(("distance, one pair (60 shifts)", base_d, fast_d))
+    m = ScanContextMatcher()
+    rng = np.random.default_rng(0)
+    database = np.abs(da + rng.normal(0, 0.3, (1000, 1200))).astype(np.float32)
+    m.fit(database)
+    cands = np.arange(10)
+    fast_10 = median_ms(lambda: m.compare(da, cands), 300)
+    rows.append(("distance, 10 candidates at once", 10 * base_d, fast_10))
+    fast_q = median_ms(lambda: m.match(da[None], query_index=999, k=1), 300)
+    rows.append(("match: tree + 10 distances (N=1000)", 10 * base_d, fast_q))
+
+    print(f"{'what':40s} {'loop ms':>10s} {'vectorised ms':>14s} {'speed-up':>9s}")
+    for what, slow, quick in rows:
+        print(f"{what:40s} {slow:10.2f} {quick:14.3f} {slow / quick:8.0f}x")
+    print("(loop figures for 10 candidates are 10 x the single-pair loop median)")
+
+
+if __name__ == "__main__":
+    main()

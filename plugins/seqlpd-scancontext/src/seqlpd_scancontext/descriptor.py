@@ -1,0 +1,92 @@
+"""The Scan Context descriptor (Kim and Kim, IROS 2018), vectorised over points and clouds.
+
+The ground plane around the sensor is split into ``num_rings`` rings of equal width up to
+``max_range`` and ``num_sectors`` equal azimuth sectors. Each cell holds the maximum height of
+its points (``z + sensor_height``, so that the ground is near zero); a cell without points is 0.
+The matrix is returned flattened ring-major, so ``desc.reshape(num_rings, num_sectors)`` gives
+rows = rings (near to far) and columns = sectors (counter-clockwise from the +x axis).
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import ClassVar
+
+import numpy as np
+from pydantic import Field
+
+from seqlpd import DescriptorExtractor, Params
+
+logger = logging.getLogger(__name__)
+
+
+class ScanContextParams(Params):
+    """Scan Context parameters; the defaults are the paper's."""
+
+    num_rings: int = Field(20, ge=1, le=1000, description="rings (rows) from the sensor out")
+    num_sectors: int = Field(60, ge=2, le=3600, description="azimuth sectors (columns)")
+    max_range: float = Field(80.0, gt=0, description="outer radius of the last ring, metres")
+    sensor_height: float = Field(2.0, description="added to z so the ground is near 0, metres")
+
+
+def scan_context_matrices(clouds: list[np.ndarray], num_rings: int, num_sectors: int,
+                          max_range: float, sensor_height: float) -> np.ndarray:
+    """``(B, num_rings, num_sectors)`` max-height matrices of ``clouds``, in one pass.
+
+    Every point of every cloud is binned at once: its flat cell index is offset by the
+    cloud's position in the batch, so a single ``maximum.at`` fills all matrices. Points
+    beyond ``max_range`` go to one spare slot that is dropped, which avoids copying masks.
+    """
+    cells = num_rings * num_sectors
+    # One contiguous vector per coordinate (strided (N, 4) column reads are slow), in float32
+    # like the sensor data: the output is float32 and float64 maths costs twice as much.
+    x, y, z = (np.concatenate([np.asarray(c[:, k], dtype=np.float32) for c in clouds])
+               for k in range(3))
+    offset = np.repeat(np.arange(len(clouds)) * cells, [len(c) for c in clouds])
+    r = np.hypot(x, y)
+    ring = (r * np.float32(num_rings / max_range)).astype(np.int64)
+    # atan2 is in [-pi, pi]; the integer modulo maps negative angles onto sectors S/2..S-1
+    sector = np.floor(np.arctan2(y, x) * np.float32(num_sectors / (2 * np.pi))).astype(np.int64)
+    sector %= num_sectors
+    flat = offset + ring * num_sectors + sector
+    outside = r >= max_range
+    flat[outside] = len(clouds) * cells
+    if outside.any():
+        logger.debug("scan context: %d of %d points lie beyond max_range=%g m and are not "
+                     "described", int(outside.sum()), outside.size, max_range)
+    out = np.full(len(clouds) * cells + 1, -np.inf, dtype=np.float32)
+    np.maximum.at(out, flat, z + np.float32(sensor_height))
+    out = out[:-1]
+    out[np.isneginf(out)] = 0.0  # the paper's convention for cells without points
+    return out.reshape(len(clouds), num_rings, num_sectors)
+
+
+class ScanContext(DescriptorExtractor):
+    """Scan Context: ring x sector matrix of maximum point heights (Kim and Kim, IROS 2018)."""
+
+    name: ClassVar[str] = "scancontext"
+    summary: ClassVar[str] = "Scan Context max-height polar grid (Kim & Kim, IROS 2018)"
+    Params = ScanContextParams
+    params: ScanContextParams
+
+    @property
+    def dim(self) -> int:
+        """``num_rings * num_sectors`` (1200 with the defaults)."""
+        return self.params.num_rings * self.params.num_sectors
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(num_rings, num_sectors)``: how to reshape one descriptor."""
+        return self.params.num_rings, self.params.num_sectors
+
+    def _describe(self, clouds: list[np.ndarray]) -> np.ndarray:
+        p = self.params
+        mats = scan_context_matrices(clouds, p.num_rings, p.num_sectors, p.max_range,
+                                     p.sensor_height)
+        return mats.reshape(len(clouds), -1)
+
+
+def ring_keys(descriptors: np.ndarray, num_rings: int) -> np.ndarray:
+    """Rotation-invariant ring keys: the mean of each ring (row) of ``(N, R*S)`` descriptors."""
+    d = np.asarray(descriptors, dtype=np.float32)
+    return d.reshape(d.shape[0], num_rings, -1).mean(axis=2)

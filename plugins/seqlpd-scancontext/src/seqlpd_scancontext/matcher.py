@@ -1,0 +1,180 @@
+"""The Scan Context matcher: ring-key KD-tree preselection, then the column-shift distance.
+
+Distance between two scan contexts: 1 minus the mean cosine similarity of their columns
+(sectors), over the columns that are non-empty in both, minimised over all circular column
+shifts. The best shift also estimates the yaw between the scans. Every shift of the query is
+scored against every preselected candidate with one matrix product, not a loop.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+from pydantic import Field
+from scipy.spatial import cKDTree
+
+from seqlpd import Candidate, InputError, Matcher, MatchResult, Params
+
+#: Score of a query that has no candidate left: no confidence at all (as seqlpd's matchers do).
+NO_MATCH_SCORE = float("-inf")
+
+
+class ScanContextMatcherParams(Params):
+    """Scan Context matching parameters; the defaults are the paper's."""
+
+    num_rings: int = Field(20, ge=1, le=1000, description="rings of the descriptors")
+    num_sectors: int = Field(60, ge=2, le=3600, description="sectors of the descriptors")
+    exclude_recent: int = Field(50, ge=0, description="only frames at least this many before "
+                                                      "query_index are candidates")
+    num_candidates: int = Field(10, ge=1, description="ring-key KD-tree candidates that get "
+                                                      "the full distance")
+    reverse_yaw_deg: float = Field(90.0, ge=0, le=180, description="a match whose yaw estimate "
+                                                                  "exceeds this is flagged reverse")
+
+
+def _unit_columns(mats: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Columns scaled to unit length (empty ones stay 0) and the non-empty mask."""
+    norms = np.linalg.norm(mats, axis=-2, keepdims=True)
+    valid = norms[..., 0, :] > 0
+    return np.divide(mats, norms, out=np.zeros_like(mats), where=norms > 0), valid
+
+
+def shift_distances(query: np.ndarray, db_units: np.ndarray,
+                    db_valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distances and best shifts between one ``(R, S)`` query and ``K`` database matrices.
+
+    ``db_units``/``db_valid`` come from :func:`_unit_columns` of the ``(K, R, S)`` database.
+    Shift ``s`` means the database matrix rolled by ``s`` columns matches the query, i.e. the
+    query scan is the database scan turned by ``+s`` sectors counter-clockwise. A pair with no
+    column non-empty in both gets distance 1 (no evidence of similarity).
+    """
+    q_units, q_valid = _unit_columns(query[None].astype(np.float32))
+    n_sec = query.shape[1]
+    shifts = np.arange(n_sec)
+    # roll(q, -s)[:, j] = q[:, (j + s) % S], for every s at once
+    cols = (shifts[:, None] + shifts[None, :]) % n_sec
+    q_rolled = q_units[0][:, cols].transpose(1, 0, 2)          # (S_shift, R, S)
+    m_rolled = q_valid[0][cols].astype(np.float32)             # (S_shift, S)
+    k = db_units.shape[0]
+    sums = db_units.reshape(k, -1) @ q_rolled.reshape(n_sec, -1).T      # (K, S_shift)
+    counts = db_valid.astype(np.float32) @ m_rolled.T                    # (K, S_shift)
+    sim = np.divide(sums, counts, out=np.zeros_like(sums), where=counts > 0)
+    best = np.argmax(sim, axis=1)
+    return 1.0 - sim[np.arange(k), best], best
+
+
+def shift_to_yaw_deg(shift: np.ndarray | int, num_sectors: int) -> np.ndarray:
+    """Column shift to yaw in degrees, wrapped to (-180, 180]."""
+    yaw = np.asarray(shift, dtype=np.float64) * (360.0 / num_sectors)
+    return 180.0 - (180.0 - yaw) % 360.0
+
+
+def scan_context_distance(a: np.ndarray, b: np.ndarray, num_rings: int = 20) -> tuple[float, float]:
+    """Distance and yaw (degrees, ``a`` relative to ``b``) between two flat descriptors."""
+    qa = np.asarray(a, dtype=np.float32).reshape(num_rings, -1)
+    units, valid = _unit_columns(np.asarray(b, dtype=np.float32).reshape(1, num_rings, -1))
+    dist, shift = shift_distances(qa, units, valid)
+    return float(dist[0]), float(shift_to_yaw_deg(shift[0], qa.shape[1]))
+
+
+class ScanContextMatcher(Matcher):
+    """Scan Context retrieval: ring-key KD-tree, then the shift-minimised column distance."""
+
+    name: ClassVar[str] = "scancontext"
+    summary: ClassVar[str] = "Scan Context ring-key tree + column-shift distance (yaw aware)"
+    Params = ScanContextMatcherParams
+    params: ScanContextMatcherParams
+
+    def __init__(self, **params: object) -> None:
+        super().__init__(**params)
+        r, s = self.params.num_rings, self.params.num_sectors
+        self._units = np.zeros((0, r, s), dtype=np.float32)
+        self._valid = np.zeros((0, s), dtype=bool)
+        self._keys = np.zeros((0, r), dtype=np.float32)
+        self._tree: cKDTree | None = None
+
+    @property
+    def expected_dim(self) -> int:
+        """Descriptor length this matcher accepts: ``num_rings * num_sectors``."""
+        return self.params.num_rings * self.params.num_sectors
+
+    def _check(self, x: np.ndarray, what: str) -> np.ndarray:
+        arr = np.asarray(x)
+        if arr.ndim != 2 or arr.shape[1] != self.expected_dim:
+            raise InputError(f"matcher '{self.name}': {what} has shape {arr.shape}; expected "
+                             f"(N, {self.expected_dim}) = num_rings x num_sectors "
+                             f"({self.params.num_rings} x {self.params.num_sectors}) "
+                             f"scan context descriptors")
+        if not np.isfinite(arr).all():
+            raise InputError(f"matcher '{self.name}': {what} contains NaN or inf")
+        return arr.astype(np.float32, copy=False)
+
+    def fit(self, database: np.ndarray) -> None:
+        """Index ``(N, num_rings*num_sectors)`` descriptors; N may be 0."""
+        db = self._check(database, "database")
+        r, s = self.params.num_rings, self.params.num_sectors
+        mats = db.reshape(-1, r, s)
+        self._units, self._valid = _unit_columns(mats)
+        self._keys = mats.mean(axis=2)
+        self._tree = cKDTree(self._keys) if len(db) else None
+
+    def _allowed(self, query_index: int | None, candidates: np.ndarray | None) -> np.ndarray:
+        n = self._keys.shape[0]
+        allowed = np.ones(n, dtype=bool)
+        if candidates is not None:
+            cand = np.asarray(candidates, dtype=np.int64).ravel()
+            if cand.size and (cand.min() < 0 or cand.max() >= n):
+                raise InputError(f"matcher '{self.name}': candidate indices must lie in "
+                                 f"[0, {n}); got range [{cand.min()}, {cand.max()}]")
+            allowed[:] = False
+            allowed[cand] = True
+        if query_index is not None:
+            if query_index < 0:
+                raise InputError(f"matcher '{self.name}': query_index must be >= 0, "
+                                 f"got {query_index}")
+            # Loops close with the past: the query, its recent frames and the future are out.
+            allowed[max(query_index - self.params.exclude_recent + 1, 0):] = False
+        return allowed
+
+    def _preselect(self, key: np.ndarray, allowed: np.ndarray, want: int,
+                   restricted: bool) -> np.ndarray:
+        idx = np.flatnonzero(allowed)
+        if idx.size <= want:
+            return idx
+        if restricted or self._tree is None:
+            d = np.linalg.norm(self._keys[idx] - key, axis=1)
+            return idx[np.argpartition(d, want - 1)[:want]]
+        # Ask the tree for enough neighbours that `want` survive the exclusion.
+        k = min(want + int((~allowed).sum()), allowed.size)
+        _, nn = self._tree.query(key, k=k)
+        nn = np.atleast_1d(nn)
+        return nn[allowed[nn]][:want]
+
+    def compare(self, query: np.ndarray, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distances and yaw estimates (degrees, query relative to entry) to database entries."""
+        q = self._check(np.atleast_2d(query), "query")[-1]
+        idx = np.asarray(indices, dtype=np.int64)
+        dist, shift = shift_distances(q.reshape(self.params.num_rings, -1), self._units[idx],
+                                      self._valid[idx])
+        return dist, shift_to_yaw_deg(shift, self.params.num_sectors)
+
+    def match(self, query: np.ndarray, *, query_index: int | None = None,
+              candidates: np.ndarray | None = None, k: int = 1) -> MatchResult:
+        """Best ``k`` database entries for the last descriptor of ``query``, nearest first."""
+        q = self._check(np.atleast_2d(query), "query")[-1]
+        qi = -1 if query_index is None else int(query_index)
+        if k < 1:
+            raise InputError(f"matcher '{self.name}': k must be >= 1, got {k}")
+        allowed = self._allowed(query_index, candidates)
+        key = q.reshape(self.params.num_rings, -1).mean(axis=1)
+        pre = self._preselect(key, allowed, max(k, self.params.num_candidates),
+                              candidates is not None)
+        if pre.size == 0:
+            return MatchResult(qi, (), NO_MATCH_SCORE)
+        dist, yaw = self.compare(q, pre)
+        order = np.lexsort((pre, dist))[:k]
+        cands = tuple(Candidate(int(pre[i]), float(dist[i]),
+                                reverse=bool(abs(yaw[i]) > self.params.reverse_yaw_deg))
+                      for i in order)
+        return MatchResult(qi, cands, 1.0 - cands[0].distance)

@@ -1,0 +1,65 @@
+"""Shared helpers of the exporters: atomic text writes and pose validation."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from seqlpd.errors import InputError
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to a temporary file beside ``path``, fsync it, then rename over ``path``.
+
+    A crash mid-write leaves the previous file (or none), never a half-written one.
+    """
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with tmp.open("w", encoding="utf-8", newline="") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+    return path
+
+
+def check_pose(pose: np.ndarray, *, what: str) -> np.ndarray:
+    """Validate a finite 4x4 rigid transform and return it as float64."""
+    t = np.asarray(pose, dtype=np.float64)
+    if t.shape == (3, 4):
+        t = np.vstack([t, [0.0, 0.0, 0.0, 1.0]])
+    if t.shape != (4, 4):
+        raise InputError(f"{what}: expected a 4x4 (or 3x4) pose, got shape {t.shape}")
+    if not np.isfinite(t).all():
+        raise InputError(f"{what}: pose holds NaN or inf")
+    return t
+
+
+def check_poses(poses: np.ndarray, *, what: str) -> np.ndarray:
+    """Validate ``(N, 4, 4)`` (or ``(N, 3, 4)``) finite poses and return them as float64."""
+    p = np.asarray(poses, dtype=np.float64)
+    if p.ndim != 3 or p.shape[1:] not in ((4, 4), (3, 4)):
+        raise InputError(f"{what}: expected (N, 4, 4) poses, got shape {p.shape}")
+    if not np.isfinite(p).all():
+        bad = int(np.flatnonzero(~np.isfinite(p).all(axis=(1, 2)))[0])
+        raise InputError(f"{what}: pose {bad} holds NaN or inf")
+    if p.shape[1] == 3:
+        bottom = np.broadcast_to([0.0, 0.0, 0.0, 1.0], (len(p), 1, 4))
+        p = np.concatenate([p, bottom], axis=1)
+    return p
+
+
+def to_quat(rotation: np.ndarray) -> np.ndarray:
+    """``(..., 3, 3)`` rotations to ``(..., 4)`` unit quaternions ``qx qy qz qw``."""
+    from scipy.spatial.transform import Rotation
+
+    return np.asarray(Rotation.from_matrix(rotation).as_quat())
+
+
+def from_quat(q: np.ndarray) -> np.ndarray:
+    """``qx qy qz qw`` quaternions to rotation matrices."""
+    from scipy.spatial.transform import Rotation
+
+    return np.asarray(Rotation.from_quat(q).as_matrix())

@@ -1,0 +1,156 @@
+"""Clusters and super keyframes of a growing map, maintained incrementally.
+
+Policy:
+
+* Until ``min_frames`` descriptors exist there are no clusters and every query is exhaustive.
+* A full clustering (the configured clusterer, on a snapshot of the map) then gives centres, the
+  cap D and one super keyframe per cluster. D is the clusterer's ``max_distance`` when it has
+  one, else the largest member-to-centre distance of that clustering.
+* Each new descriptor joins its nearest centre when it lies within D of it; otherwise it opens
+  a new cluster whose centre and super keyframe it is. Centres do not move between full
+  clusterings, so an assignment never changes a past routing decision.
+* A full re-clustering is due every ``every`` new descriptors. ``mode="background"`` runs it in
+  a worker thread on a snapshot and installs the result at the first ``add`` after it finishes
+  (descriptors added meanwhile are assigned to the new centres then); the query path never
+  waits for it. ``"sync"`` runs it inline when due (deterministic: used where runs must repeat
+  exactly); ``"manual"`` only when :meth:`recluster` is called.
+* Queries route to the ``top_clusters`` clusters whose super keyframes are nearest, as in the
+  offline :class:`~seqlpd.matching.coarse_to_fine.CoarseToFineIndex`.
+"""
+
+from __future__ import annotations
+
+import logging
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from seqlpd.core.clusterer import Clusterer
+
+logger = logging.getLogger(__name__)
+
+ReclusterMode = Literal["background", "sync", "manual"]
+
+
+@dataclass
+class ClusterState:
+    """The routing state: centres, super keyframes (indices and descriptors), cap, labels."""
+
+    centres: np.ndarray  # (K, D) float32
+    key_index: np.ndarray  # (K,) int64, database index of each super keyframe
+    keys: np.ndarray  # (K, D) float32, their descriptors
+    cap: float
+    labels: np.ndarray  # (n_labelled,) int64
+    n_clustered: int  # descriptors the last full clustering saw
+
+
+class IncrementalClusters:
+    """Nearest-centre assignment with the D check, plus periodic full re-clustering."""
+
+    def __init__(self, clusterer: Clusterer, *, top_clusters: int = 3, min_frames: int = 100,
+                 every: int = 500, mode: ReclusterMode = "background") -> None:
+        self.clusterer = clusterer
+        self.top_clusters = top_clusters
+        self.min_frames = min_frames
+        self.every = every
+        self.mode = mode
+        self.state: ClusterState | None = None
+        self.n_reclusterings = 0
+        self._pool: ThreadPoolExecutor | None = None
+        self._job: Future[tuple[ClusterState, int]] | None = None
+
+    # ---- full clustering -------------------------------------------------------------
+    def _cluster(self, snapshot: np.ndarray) -> tuple[ClusterState, int]:
+        res = self.clusterer.fit(snapshot)
+        radius = np.linalg.norm(snapshot - res.centres[res.labels], axis=1)
+        cap = getattr(self.clusterer.params, "max_distance", None)
+        cap = float(radius.max()) if cap is None else float(cap)
+        state = ClusterState(res.centres.copy(), res.super_keyframes.astype(np.int64),
+                             snapshot[res.super_keyframes].copy(), cap,
+                             res.labels.astype(np.int64), len(snapshot))
+        return state, len(snapshot)
+
+    def due(self, n: int) -> bool:
+        """Whether a full clustering is due with ``n`` descriptors in the map."""
+        if n < self.min_frames:
+            return False
+        return self.state is None or n - self.state.n_clustered >= self.every
+
+    def step(self, db: np.ndarray) -> None:
+        """Install a finished background job; start (or run) a clustering when due.
+
+        ``db`` holds every descriptor added so far, in order; its newest row must already
+        be labelled by :meth:`assign` when clusters exist.
+        """
+        self._install_finished(db)
+        if self.mode == "manual" or not self.due(len(db)):
+            return
+        if self.mode == "sync":
+            self._install(*self._cluster(db.copy()), db)
+        elif self._job is None:
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(1, thread_name_prefix="seqlpd-recluster")
+            self._job = self._pool.submit(self._cluster, db.copy())
+
+    def recluster(self, db: np.ndarray) -> None:
+        """Cluster the whole map now, in the calling thread (on demand)."""
+        if len(db):
+            self._install(*self._cluster(db.copy()), db)
+
+    def _install_finished(self, db: np.ndarray) -> None:
+        if self._job is not None and self._job.done():
+            job, self._job = self._job, None
+            self._install(*job.result(), db)
+
+    def _install(self, state: ClusterState, n_snap: int, db: np.ndarray) -> None:
+        self.state = state
+        self.n_reclusterings += 1
+        if len(db) > n_snap:  # frames added while the job ran
+            for i in range(n_snap, len(db)):
+                self.assign(db[i], i)
+        logger.info("clusters: %d clusters over %d descriptors (cap D=%.4g)",
+                    len(state.centres), n_snap, state.cap)
+
+    def wait(self) -> None:
+        """Block until a running background job has finished (it is installed on next step)."""
+        if self._job is not None:
+            self._job.result()
+
+    def close(self) -> None:
+        """Stop the worker thread (a running job is allowed to finish)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+        self._job = None
+
+    # ---- incremental assignment and routing ------------------------------------------
+    def assign(self, x: np.ndarray, index: int) -> int:
+        """Label database entry ``index`` (descriptor ``x``); a new cluster beyond the cap."""
+        s = self.state
+        if s is None:
+            return -1
+        if index != len(s.labels):
+            raise RuntimeError(f"cluster labels out of step: entry {index}, "
+                               f"{len(s.labels)} labelled")
+        d = np.sqrt(np.einsum("ij,ij->i", s.centres - x, s.centres - x))
+        k = int(np.argmin(d))
+        if d[k] > s.cap:
+            k = len(s.centres)
+            s.centres = np.vstack([s.centres, x[None]])
+            s.keys = np.vstack([s.keys, x[None]])
+            s.key_index = np.append(s.key_index, index)
+        s.labels = np.append(s.labels, k)
+        return k
+
+    def candidates(self, query: np.ndarray, limit: int) -> np.ndarray | None:
+        """Entries below ``limit`` in the clusters nearest ``query``; None = search all."""
+        s = self.state
+        if s is None:
+            return None
+        d = np.einsum("ij,ij->i", s.keys - query, s.keys - query)
+        n = min(self.top_clusters, d.size)
+        top = np.argpartition(d, n - 1)[:n]
+        labels = s.labels[:limit]
+        return np.flatnonzero(np.isin(labels, top)).astype(np.int64)

@@ -1,0 +1,71 @@
+"""The growing map of the online detector: descriptors, stream ids, timestamps, poses, scans."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+class MapState:
+    """Append-only arrays with amortised growth; views are valid until the next append."""
+
+    def __init__(self, dim: int, capacity: int = 1024) -> None:
+        self.dim = dim
+        self._desc = np.empty((capacity, dim), dtype=np.float32)
+        self._frame = np.empty(capacity, dtype=np.int64)
+        self._ts = np.empty(capacity, dtype=np.float64)  # NaN where unknown
+        self.poses: list[np.ndarray | None] = []
+        self.points: list[np.ndarray | None] = []
+        self._n = 0
+
+    def __len__(self) -> int:
+        return self._n
+
+    @property
+    def descriptors(self) -> np.ndarray:
+        """``(n, D)`` view of the map's descriptors, in insertion order."""
+        return self._desc[:self._n]
+
+    @property
+    def frames(self) -> np.ndarray:
+        """Stream frame number of each entry."""
+        return self._frame[:self._n]
+
+    @property
+    def timestamps(self) -> np.ndarray:
+        """Seconds of each entry (NaN where the caller gave none)."""
+        return self._ts[:self._n]
+
+    def frame_of(self, index: int) -> int:
+        """Stream frame number of entry ``index``."""
+        return int(self._frame[index])
+
+    def append(self, desc: np.ndarray, frame: int, ts: float | None, pose: np.ndarray | None,
+               points: np.ndarray | None) -> int:
+        """Add one entry and return its index."""
+        if self._n == len(self._desc):
+            grow = max(1024, len(self._desc))
+            self._desc = np.concatenate([self._desc, np.empty((grow, self.dim), np.float32)])
+            self._frame = np.concatenate([self._frame, np.empty(grow, np.int64)])
+            self._ts = np.concatenate([self._ts, np.empty(grow, np.float64)])
+        i = self._n
+        self._desc[i] = desc
+        self._frame[i] = frame
+        self._ts[i] = np.nan if ts is None else ts
+        self.poses.append(pose)
+        self.points.append(points)
+        self._n += 1
+        return i
+
+    def before(self, t: float, upto: int) -> int:
+        """How many of the first ``upto`` entries have a timestamp ``<= t`` (sorted times)."""
+        ts = self._ts[:upto]
+        return int(np.searchsorted(ts, t, side="right")) if not np.isnan(ts).any() else 0
+
+
+def component_block(component: Any) -> dict[str, Any] | None:
+    """``{type, params}`` of a component (what a config block would say), or None."""
+    if component is None:
+        return None
+    return {"type": component.name, "params": component.params.model_dump(mode="json")}

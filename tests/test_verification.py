@@ -1,0 +1,74 @@
+"""The small_gicp verifier: recovers known poses (incl. reverse headings), rejects mismatches."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from seqlpd.data.formats import read_points
+from seqlpd.plugins.registry import build, get_registry
+from seqlpd.verification.gicp import yaw_matrix
+
+pytest.importorskip("small_gicp")
+SCAN = Path(__file__).parent / "data" / "kitti00_000000_4096.bin"
+
+
+def _moved(points: np.ndarray, t_match_query: np.ndarray, seed: int = 0) -> np.ndarray:
+    """The scan as seen from a query pose: query points q satisfy T @ q = match points."""
+    h = np.c_[points[:, :3], np.ones(len(points))]
+    q = (np.linalg.inv(t_match_query) @ h.T).T[:, :3]
+    return q + np.random.default_rng(seed).normal(0, 0.02, q.shape)
+
+
+def _errors(est: np.ndarray, gt: np.ndarray) -> tuple[float, float]:
+    d = np.linalg.inv(gt) @ est
+    ang = np.degrees(np.arccos(np.clip((np.trace(d[:3, :3]) - 1) / 2, -1, 1)))
+    return float(ang), float(np.linalg.norm(est[:3, 3] - gt[:3, 3]))
+
+
+@pytest.mark.parametrize("yaw_deg", [10.0, 175.0])
+def test_recovers_pose_from_heading_seeds(yaw_deg: float) -> None:
+    match = read_points(SCAN)
+    gt = yaw_matrix(np.radians(yaw_deg))
+    gt[:3, 3] = [1.5, -0.8, 0.05]
+    v = build("verifier", "gicp")
+    res = v.verify(_moved(match, gt), match)
+    assert res.accepted and res.fitness > 0.8
+    assert res.relative_pose is not None
+    rot, trans = _errors(res.relative_pose, gt)
+    assert rot < 1.0 and trans < 0.2
+
+
+def test_given_yaw_is_the_only_seed() -> None:
+    match = read_points(SCAN)
+    gt = yaw_matrix(np.pi)
+    v = build("verifier", "gicp", headings=4)
+    assert v.seeds(None) == pytest.approx([0, np.pi / 2, np.pi, 3 * np.pi / 2])
+    assert v.verify(_moved(match, gt), match, initial_yaw=np.pi - 0.1).accepted
+    # a seed far from the truth converges to a wrong, low-fitness solution
+    assert not build("verifier", "gicp", min_inlier_ratio=0.9).verify(
+        _moved(match, gt), match, initial_yaw=0.0).accepted
+
+
+def test_rejects_unrelated_scan() -> None:
+    match = read_points(SCAN)
+    other = np.random.default_rng(1).uniform(-30, 30, (4096, 3))
+    res = build("verifier", "gicp").verify(other, match)
+    assert not res.accepted and res.fitness < 0.5
+
+
+def test_registered_and_lazily_imported() -> None:
+    assert "gicp" in get_registry().names("verifier")
+    code = ("import sys, seqlpd.verification.gicp; from seqlpd.plugins.registry import build; "
+            "build('verifier', 'gicp'); print('small_gicp' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_noop_verifier_keeps_paper_behaviour() -> None:
+    res = build("verifier", "none").verify(np.zeros((5, 3)), np.zeros((5, 3)))
+    assert res.accepted and res.relative_pose is None
