@@ -44,7 +44,34 @@ _PUBLIC: dict[str, str] = {
     "LoopDetector": "seqlpd.online.detector",
 }
 
-__all__ = ["__version__", *_PUBLIC]
+__all__ = [
+    "Candidate",
+    "Closure",
+    "ClusterResult",
+    "Clusterer",
+    "Component",
+    "ConfigError",
+    "DataError",
+    "Dataset",
+    "DescriptorExtractor",
+    "Frame",
+    "InputError",
+    "LoopDetector",
+    "MatchResult",
+    "Matcher",
+    "Params",
+    "Pipeline",
+    "Register",
+    "RegistryError",
+    "SeqlpdError",
+    "Verification",
+    "Verifier",
+    "__version__",
+    "build",
+    "get_registry",
+    "hookimpl",
+    "load_config",
+]
 
 
 def __getattr__(name: str) -> Any:

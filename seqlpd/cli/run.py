@@ -17,19 +17,24 @@ def _metrics_table(rows: list[tuple[str, dict[str, Any], Path | None]]) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    t = Table(title="loop closure")
-    for col in ("pipeline", "max F1", "R@100%P", "AP", "queries", "true loops",
-                "ms/frame (describe)", "ms/query (match)", "results"):
-        t.add_column(col)
-    for name, m, folder in rows:
+    t = Table(title="loop closure", title_justify="left")
+    for col in ("pipeline", "max F1", "R@100%P", "AP", "queries", "loops", "ms/frame",
+                "ms/query"):
+        t.add_column(col, overflow="fold")
+    for name, m, _ in rows:
         tm = m.get("timing_ms", {})
         match_ms = tm.get("coarse", {}).get("median", 0) + tm.get("fine", {}).get("median", 0)
         t.add_row(name, f"{m.get('max_f1', float('nan')):.3f}",
                   f"{m.get('recall_at_100_precision', float('nan')):.3f}",
                   f"{m.get('average_precision', float('nan')):.3f}", str(m.get("n_queries")),
                   str(m.get("n_true_loops")), f"{tm.get('describe', {}).get('median', 0):.1f}",
-                  f"{match_ms:.2f}", str(folder) if folder else "-")
-    Console().print(t)
+                  f"{match_ms:.2f}")
+    console = Console(width=max(Console().width, 100))
+    console.print(t)
+    console.print("ms/frame: descriptor median per frame; ms/query: coarse + fine median")
+    for name, _, folder in rows:
+        if folder is not None:
+            console.print(f"{name}: {folder}")
 
 
 def run_cmd(
