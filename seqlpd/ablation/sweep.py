@@ -21,7 +21,7 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from seqlpd.config.loader import find_config, merge, read_yaml, resolve_config
+from seqlpd.config.loader import find_config, merge, read_yaml, resolve_config, resolve_extends
 from seqlpd.config.schema import COMPONENT_KEYS
 from seqlpd.errors import ConfigError, did_you_mean
 
@@ -116,35 +116,11 @@ def load_sweep(source: str | Path | dict[str, Any]) -> Sweep:
                  [label for label, _ in datasets])
 
 
-def _find(ref: str, path: Path | None) -> Path:
-    """A config beside the sweep file first (cheap, and independent of how seqlpd is
-    installed), else wherever ``find_config`` looks."""
-    if path is not None and (path.parent / ref).is_file():
-        return path.parent / ref
-    return find_config(ref, relative_to=path)
-
-
-def _read_chain(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
-    """A pipeline YAML with its ``extends:`` chain merged (paths beside each file first)."""
-    path = path.resolve()
-    if path in seen:
-        raise ConfigError(f"'extends' forms a cycle through {path}", file=str(path),
-                          key="extends")
-    data = read_yaml(path)
-    parent = data.pop("extends", None)
-    if parent is None:
-        return data
-    if not isinstance(parent, str):
-        raise ConfigError(f"'extends' must be a file name, got {parent!r}", file=str(path),
-                          key="extends")
-    return merge(_read_chain(_find(parent, path), (*seen, path)), data)
-
-
 def _load_base(base: str | dict[str, Any], path: Path | None, file: str | None
                ) -> dict[str, Any]:
     """The base pipeline, resolved and validated, with every default filled in."""
     if isinstance(base, str):
-        data = _read_chain(_find(base, path))
+        data = resolve_extends(find_config(base, relative_to=path))
     else:
         data = copy.deepcopy(base)
         parent = data.pop("extends", None)
@@ -152,7 +128,7 @@ def _load_base(base: str | dict[str, Any], path: Path | None, file: str | None
             if not isinstance(parent, str):
                 raise ConfigError(f"'extends' must be a file name, got {parent!r}", file=file,
                                   key="base.extends")
-            data = merge(_read_chain(_find(parent, path)), data)
+            data = merge(resolve_extends(find_config(parent, relative_to=path)), data)
     return resolve_config(data, file=file).model_dump(mode="json")
 
 

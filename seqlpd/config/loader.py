@@ -68,7 +68,8 @@ def merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _resolve_extends(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+def resolve_extends(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """Read a YAML file and merge its ``extends:`` chain (parents found beside each file)."""
     path = path.resolve()
     if path in seen:
         chain = " -> ".join(str(p) for p in (*seen, path))
@@ -80,7 +81,7 @@ def _resolve_extends(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
     if not isinstance(parent, str):
         raise ConfigError(f"'extends' must be a file name, got {parent!r}", file=str(path),
                           key="extends")
-    return merge(_resolve_extends(find_config(parent, relative_to=path), (*seen, path)), data)
+    return merge(resolve_extends(find_config(parent, relative_to=path), (*seen, path)), data)
 
 
 def resolve_config(data: dict[str, Any], *, file: str | None = None) -> PipelineConfig:
@@ -110,10 +111,10 @@ def load_config(source: str | Path | dict[str, Any]) -> tuple[PipelineConfig, di
         data, file = copy.deepcopy(source), None
         if "extends" in data:
             parent = find_config(data.pop("extends"))
-            data = merge(_resolve_extends(parent), data)
+            data = merge(resolve_extends(parent), data)
     else:
         path = find_config(source)
-        data, file = _resolve_extends(path), str(path)
+        data, file = resolve_extends(path), str(path)
     cfg = resolve_config(data, file=file)
     return cfg, cfg.model_dump(mode="json")
 
