@@ -4,8 +4,11 @@
     python benchmarks/bench_m2dp.py [--repeats 15]
 
 Both run on the same real KITTI clouds (4096-point cuts and full ~124k-point scans from
-../shared/data), interleaved call by call so that load from other processes hits both alike.
-Prints median ms per cloud and the ratio.
+../shared/data), interleaved call by call so that load from other processes hits both alike,
+and both with BLAS held to one thread (a spinning BLAS pool on a loaded machine slows PyPI's
+many small products several-fold, which would flatter seqlpd). Prints median wall-clock ms per
+cloud and the ratio, the same for CPU time (less sensitive to other processes taking the
+cores), and the load average before and after.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from seqlpd.descriptors.m2dp import M2DP
 
@@ -35,10 +39,15 @@ def load(seq: str, frame: int, n_points: int | None) -> np.ndarray:
     return xyz
 
 
-def timed(fn: Callable[[], object]) -> float:
-    start = time.perf_counter()
+def timed(fn: Callable[[], object]) -> tuple[float, float]:
+    """Wall-clock and CPU milliseconds of one call."""
+    wall, cpu = time.perf_counter(), time.process_time()
     fn()
-    return (time.perf_counter() - start) * 1e3
+    return (time.perf_counter() - wall) * 1e3, (time.process_time() - cpu) * 1e3
+
+
+def load_average() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
 
 
 def machine() -> str:
@@ -70,26 +79,30 @@ def main() -> int:
     print(f"baseline: PyPI m2dp {getattr(pypi_m2dp, '__version__', '0.1.2 (no __version__)')}")
     cases = [("4096 points", [load(s, f, 4096) for s, f in (("00", 0), ("00", 5), ("05", 2))]),
              ("full scan", [load("00", 0, None), load("05", 9, None)])]
+    print(f"load average before: {load_average()}; BLAS held to 1 thread for both")
     print(f"{'clouds':<12} {'points':>8} {'seqlpd ms':>10} {'PyPI ms':>9} {'ratio':>7} "
-          f"{'max |diff|':>11}")
+          f"{'seqlpd cpu':>11} {'PyPI cpu':>9} {'ratio':>7} {'max |diff|':>11}")
     for label, clouds in cases:
-        t_ours: list[float] = []
-        t_pypi: list[float] = []
+        t_ours: list[tuple[float, float]] = []
+        t_pypi: list[tuple[float, float]] = []
         diff = 0.0
-        for cloud in clouds:
-            mine = ours.describe_one(cloud)
-            theirs = np.asarray(pypi_m2dp.M2DP(cloud)[0])
-            # PyPI leaves the SVD sign open: compare after giving it seqlpd's sign convention.
-            theirs = theirs * (1.0 if theirs.sum() >= 0 else -1.0)
-            diff = max(diff, float(np.abs(mine - theirs).max()))
-            for _ in range(args.repeats):
-                t_ours.append(timed(functools.partial(ours.describe_one, cloud)))
-                t_pypi.append(timed(functools.partial(pypi_m2dp.M2DP, cloud)))
-        mo, mp = float(np.median(t_ours)), float(np.median(t_pypi))
+        with threadpool_limits(limits=1, user_api="blas"):
+            for cloud in clouds:
+                mine = ours.describe_one(cloud)
+                theirs = np.asarray(pypi_m2dp.M2DP(cloud)[0])
+                # PyPI leaves the SVD sign open: compare after giving it seqlpd's sign.
+                theirs = theirs * (1.0 if theirs.sum() >= 0 else -1.0)
+                diff = max(diff, float(np.abs(mine - theirs).max()))
+                for _ in range(args.repeats):
+                    t_ours.append(timed(functools.partial(ours.describe_one, cloud)))
+                    t_pypi.append(timed(functools.partial(pypi_m2dp.M2DP, cloud)))
+        (mo, co), (mp, cp) = np.median(t_ours, axis=0), np.median(t_pypi, axis=0)
         npts = int(np.median([len(c) for c in clouds]))
-        print(f"{label:<12} {npts:>8} {mo:>10.2f} {mp:>9.2f} {mp / mo:>6.1f}x {diff:>11.2e}")
+        print(f"{label:<12} {npts:>8} {mo:>10.2f} {mp:>9.2f} {mp / mo:>6.1f}x "
+              f"{co:>11.2f} {cp:>9.2f} {cp / co:>6.1f}x {diff:>11.2e}")
+    print(f"load average after: {load_average()}")
     print(f"(medians over {args.repeats} interleaved calls per cloud; the machine is shared, "
-          f"so expect about +-30% run to run)")
+          f"so expect about +-30% run to run in wall-clock time)")
     return 0
 
 

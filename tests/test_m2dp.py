@@ -60,7 +60,7 @@ def test_registered_with_paper_defaults() -> None:
 @pytest.mark.parametrize(("params", "key"), [
     ({"p": 0}, "params.p"), ({"l": -1}, "params.l"), ({"t": 2.5}, "params.t"),
     ({"sign_rule": "yaw"}, "params.sign_rule"), ({"azimuths": 4}, "params.azimuths"),
-    ({"p": 64, "q": 64, "t": 256, "l": 256}, "params"),
+    ({"t": 64}, "params.t"), ({"l": 33}, "params.l"),
 ])
 def test_bad_params_name_the_key(params: dict[str, object], key: str) -> None:
     with pytest.raises(ConfigError) as err:
@@ -212,3 +212,35 @@ def test_bad_clouds_are_rejected_with_reasons() -> None:
         m2dp.describe([bad])
     with pytest.raises(InputError, match="empty"):
         m2dp.describe([])
+
+
+def test_deferred_float64_rebinning_is_flushed_exactly(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Pairs left to float64 are re-binned in batches; any batch size gives the same counts."""
+    import seqlpd.descriptors.m2dp as m2dp_module
+
+    cloud = kitti_scan("05", 7, 20_000)
+    expected = signature_matrix(cloud)
+    monkeypatch.setattr(m2dp_module, "_PENDING", 50)  # flush after nearly every block
+    monkeypatch.setattr(m2dp_module, "_BLOCK", 700)  # blocks that do not divide the cloud
+    got = signature_matrix(cloud)
+    assert np.array_equal(got, expected)
+    # every point lands in exactly one bin of every plane: no pair is lost in the trash bin
+    np.testing.assert_allclose(got.sum(axis=1), 1.0, rtol=0, atol=1e-12)
+    assert np.array_equal(got, ref.reference_signature(cloud[:, :3]))
+
+
+def test_fast_bins_matches_exact_bins_on_real_projections() -> None:
+    """The float32 block coder plus float64 repair equals float64 binning pair by pair."""
+    cloud = kitti_scan("00", 2, 3000)[:, :3].astype(np.float64)
+    centred = cloud - cloud.mean(axis=0)
+    max_rho = float(np.sqrt(np.max(np.sum(centred**2, axis=1))))
+    rng = np.random.default_rng(3)
+    to_u, to_v = rng.normal(size=(3, 6)), rng.normal(size=(3, 6))
+    norms = np.hypot(np.linalg.norm(to_u, axis=0), np.linalg.norm(to_v, axis=0))
+    to_u, to_v = to_u / norms, to_v / norms  # keep every projection within max_rho
+    t, l = 16, 8  # noqa: E741
+    got = fast_bins(centred, to_u, to_v, t, l, max_rho)
+    u, v = centred @ to_u, centred @ to_v
+    expected = (exact_bins(u.ravel(), v.ravel(), *bin_edges(t, l, max_rho))
+                + np.tile(np.arange(6) * (t * l), len(centred)))
+    assert np.array_equal(got, expected)

@@ -30,10 +30,13 @@ whose third moment is numerically zero keeps MATLAB's sign.
 
 Speed: there is no Python loop over points. Points go through in blocks of ``_BLOCK``
 points, projected onto all planes with one matrix product per axis. Bin indices are computed
-in float32. A (point, plane) pair whose float32 bin coordinate lies within ``_AMBIGUOUS`` of a
-bin edge, or whose projection lies within ``_SMALL_RHO * max_rho`` of the plane's origin, is
-binned again in float64 with the exact MATLAB rule. The counts are therefore those of a
-float64 computation. BLAS is held to one thread meanwhile (see :func:`single_threaded_blas`).
+in float32, in work arrays reused from block to block, and counted with one ``np.bincount``
+per block over all planes. A (point, plane) pair whose float32 bin coordinate lies within
+``_AMBIGUOUS`` of a bin edge, or whose projection lies within ``_SMALL_RHO * max_rho`` of the
+plane's origin, is counted in a spare bin instead; these pairs (under 1% of them) are binned
+again in float64 with the exact MATLAB rule, many blocks' worth at a time, and counted in
+their true bins. The counts are therefore those of a float64 computation. BLAS is held to one
+thread meanwhile (see :func:`single_threaded_blas`).
 """
 
 from __future__ import annotations
@@ -43,7 +46,7 @@ from contextlib import AbstractContextManager, nullcontext
 from typing import Any, ClassVar, Literal, cast
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field
 
 from seqlpd.core.component import Params as ComponentParams
 from seqlpd.core.descriptor import DescriptorExtractor
@@ -57,6 +60,7 @@ _BLOCK = 1024  # points per block: the float32 work arrays for 64 planes stay in
 # max_rho) moves the angle by under 5e-4 of a bin.
 _AMBIGUOUS = 1e-3
 _SMALL_RHO = 5e-3
+_PENDING = 1 << 16  # float64 re-binning waits for this many pairs
 _SKEW_RTOL = 1e-9  # a third moment below this fraction of sum(|x|^3) counts as zero
 
 
@@ -127,58 +131,123 @@ def exact_bins(u: np.ndarray, v: np.ndarray, theta_edges: np.ndarray,
     return (ring * t + angle).astype(np.int32)
 
 
+class _BlockBinner:
+    """Float32 bin codes of point blocks, reusing its work arrays from block to block.
+
+    Codes are ``plane * t*l + ring * t + angle``. A (point, plane) pair that float32 cannot
+    bin with certainty (near an edge, or so close to the plane's origin that the projection's
+    rounding could move the angle across an edge) gets the code :attr:`trash`, one past the
+    last bin, and is reported so that the caller can bin it again in float64.
+    """
+
+    def __init__(self, to_u: np.ndarray, to_v: np.ndarray, t: int, l: int,  # noqa: E741
+                 max_rho: float, block: int) -> None:
+        n_planes = to_u.shape[1]
+        # Scaling both coordinates by scale**2 leaves the angle alone and makes
+        # sqrt(sqrt(u**2 + v**2)) = l * sqrt(rho / max_rho), the ring coordinate.
+        scale = l / np.sqrt(max_rho)
+        self.to_u32 = (to_u * scale**2).astype(np.float32)
+        self.to_v32 = (to_v * scale**2).astype(np.float32)
+        self.trash = n_planes * t * l
+        # The scalars, made once: numpy spends longer converting a Python float than on many
+        # of the small in-place operations below.
+        self._to_angle = np.float32(t / (2 * np.pi))
+        # The angle coordinate t * theta / (2 pi) lies in [-t/2, t/2]; adding t/2 puts bin k at
+        # [k, k+1). Its whole part joins the integer plane offsets, only an odd t's half stays.
+        self._half_shift = np.float32(0.5) if t % 2 else None
+        self._near = np.float32(l * np.sqrt(_SMALL_RHO))
+        self._low = np.float32(_AMBIGUOUS)
+        self._high = np.float32(1.0 - _AMBIGUOUS)
+        self._t = np.float32(t)
+        shape = (block, n_planes)
+        # Full-size, not broadcast: adding a contiguous array is about twice as fast.
+        self._offsets = np.broadcast_to(np.arange(n_planes, dtype=np.int32) * (t * l) + t // 2,
+                                        shape).copy()
+        self._f32 = [np.empty(shape, dtype=np.float32) for _ in range(4)]
+        self._flags = [np.empty(shape, dtype=bool) for _ in range(2)]
+        self._code = np.empty(shape, dtype=np.intp)
+
+    def codes(self, b32: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Flat codes of a float32 ``(n, 3)`` block (``n`` at most the block size) and the
+        flat indices of the pairs left to float64, whose code is :attr:`trash`.
+
+        The codes live in a work array that the next call overwrites.
+        """
+        n = len(b32)
+        u, v, a, w = (buf[:n] for buf in self._f32)
+        near, far = (buf[:n] for buf in self._flags)
+        code = self._code[:n]
+        np.matmul(b32, self.to_u32, out=u)
+        np.matmul(b32, self.to_v32, out=v)
+        # Bin coordinates c: bin k holds k <= c < k+1, so floor(c) is the bin and the fraction
+        # c - floor(c) nears 0 or 1 at an edge. Values just outside the range (an angle of
+        # exactly +-pi, a point at max_rho) are at an edge, so they always go to float64 and
+        # never need clipping here.
+        np.arctan2(v, u, out=a)
+        a *= self._to_angle
+        if self._half_shift is not None:
+            a += self._half_shift
+        u *= u
+        v *= v
+        u += v
+        np.sqrt(u, out=u)
+        np.sqrt(u, out=u)  # sqrt(rho): the ring edges are uniform in it
+        np.less(u, self._near, out=near)
+        np.floor(u, out=w)
+        u -= w
+        np.floor(a, out=v)
+        a -= v
+        # Bin numbers are small integers, exact in float32 (p*q*t*l <= 2**24 is checked upstream).
+        w *= self._t
+        w += v
+        # float32 -> int32 -> intp: numpy converts float32 straight to int64 without SIMD.
+        # The int32 codes reuse v, free by now, to keep the work arrays within L2 cache.
+        code32 = v.view(np.int32)
+        np.copyto(code32, w, casting="unsafe")
+        np.minimum(a, u, out=w)
+        np.maximum(a, u, out=a)
+        np.less(w, self._low, out=far)
+        near |= far
+        np.greater(a, self._high, out=far)
+        near |= far
+        code32 += self._offsets[:n]
+        np.copyto(code, code32)
+        flat_code = code.reshape(-1)
+        flat = np.flatnonzero(near)
+        flat_code[flat] = self.trash
+        return flat_code, flat
+
+
+def _exact_codes(points: np.ndarray, flat: np.ndarray, to_u: np.ndarray, to_v: np.ndarray,
+                 t: int, l: int, max_rho: float) -> np.ndarray:  # noqa: E741
+    """Float64 codes of the (point, plane) pairs at flat indices ``point * planes + plane``."""
+    rows, cols = np.divmod(flat, to_u.shape[1])
+    x, y, z = (points[:, k][rows] for k in range(3))
+    # (x*a + z*c) + y*b: the order np.einsum("ij,ji->i") sums in, spelt out because einsum
+    # over gathered operands is several times slower; the same order keeps every bit.
+    u = x * to_u[0][cols]
+    u += z * to_u[2][cols]
+    u += y * to_u[1][cols]
+    v = x * to_v[0][cols]
+    v += z * to_v[2][cols]
+    v += y * to_v[1][cols]
+    return exact_bins(u, v, *bin_edges(t, l, max_rho)) + cols * (t * l)
+
+
 def fast_bins(block: np.ndarray, to_u: np.ndarray, to_v: np.ndarray, t: int, l: int,  # noqa: E741
               max_rho: float, block32: np.ndarray | None = None) -> np.ndarray:
     """Flat bin codes ``plane * t*l + ring * t + angle`` of a centred float64 ``(n, 3)`` block.
 
     ``to_u`` and ``to_v`` ``(3, planes)`` map points to in-plane coordinates; ``block32`` is
     the block as float32, when the caller already has it. The codes equal :func:`exact_bins`
-    applied in float64.
-
-    The work is done in float32; pairs that float32 cannot bin with certainty (near an edge,
-    or so close to the plane's origin that the projection's rounding could move the angle
-    across an edge) are binned again from the float64 coordinates.
+    applied in float64: the work is done in float32, and the pairs that float32 cannot bin
+    with certainty are binned again from the float64 coordinates.
     """
-    n_planes = to_u.shape[1]
     b32 = block.astype(np.float32) if block32 is None else block32
-    # Scaling both coordinates by scale**2 leaves the angle alone and makes
-    # sqrt(sqrt(u**2 + v**2)) = l * sqrt(rho / max_rho), the ring coordinate.
-    scale = l / np.sqrt(max_rho)
-    u32 = b32 @ (to_u * scale**2).astype(np.float32)
-    v32 = b32 @ (to_v * scale**2).astype(np.float32)
-    # Bin coordinates c (bin k holds k <= c < k+1), stored as g = c - 0.5: then rint(g) is the
-    # bin and |g - rint(g)| = |frac(c) - 0.5| nears 0.5 at an edge. Values just outside the
-    # range (an angle of exactly +-pi, a point at max_rho) are near an edge, so their bins
-    # are always recomputed and never need clipping here.
-    angle = np.arctan2(v32, u32)
-    angle *= np.float32(t / (2 * np.pi))
-    angle += np.float32(t / 2 - 0.5)
-    ring = np.multiply(u32, u32, out=u32)
-    ring += np.multiply(v32, v32, out=v32)
-    np.sqrt(ring, out=ring)
-    np.sqrt(ring, out=ring)  # sqrt(rho): the ring edges are uniform in it
-    ring -= np.float32(0.5)
-    near = ring < np.float32(l * np.sqrt(_SMALL_RHO) - 0.5)
-    whole_a = np.rint(angle)
-    whole_r = np.rint(ring)
-    angle -= whole_a
-    np.abs(angle, out=angle)
-    ring -= whole_r
-    np.abs(ring, out=ring)
-    np.maximum(angle, ring, out=angle)
-    near |= angle > np.float32(0.5 - _AMBIGUOUS)
-    # Bin numbers are small integers, exact in float32 (p*q*t*l <= 2**24 is checked upstream).
-    whole_r *= np.float32(t)
-    whole_r += whole_a
-    whole_r += np.arange(n_planes, dtype=np.float32) * np.float32(t * l)
-    code = whole_r.astype(np.intp).ravel()
-    flat = np.flatnonzero(near)
+    code, flat = _BlockBinner(to_u, to_v, t, l, max_rho, max(len(block), 1)).codes(b32)
+    code = code.copy()
     if len(flat):
-        rows, cols = np.divmod(flat, n_planes)
-        pts = block[rows]
-        u = np.einsum("ij,ji->i", pts, to_u[:, cols])
-        v = np.einsum("ij,ji->i", pts, to_v[:, cols])
-        code[flat] = exact_bins(u, v, *bin_edges(t, l, max_rho)) + cols * (t * l)
+        code[flat] = _exact_codes(block, flat, to_u, to_v, t, l, max_rho)
     return code
 
 
@@ -200,13 +269,25 @@ def signature_matrix(points: np.ndarray, p: int = 4, q: int = 16, t: int = 16, l
     if n_planes * n_bins > 2**24:
         raise InputError(f"m2dp: p*q*t*l = {n_planes * n_bins} signature entries is more than "
                          f"the supported 2**24; use fewer planes or bins")
-    counts = np.zeros(n_planes * n_bins, dtype=np.int64)
+    binner = _BlockBinner(to_u, to_v, t, l, max_rho, min(_BLOCK, len(centred)))
+    counts = np.zeros(binner.trash + 1, dtype=np.int64)
     centred32 = centred.astype(np.float32)
+    # The pairs left to float64 are binned together, a few blocks' worth at a time: one
+    # vectorised pass over them costs far less than one per block.
+    pending: list[np.ndarray] = []
+    n_pending = 0
     for start in range(0, len(centred), _BLOCK):
-        stop = start + _BLOCK
-        code = fast_bins(centred[start:stop], to_u, to_v, t, l, max_rho, centred32[start:stop])
+        code, flat = binner.codes(centred32[start:start + _BLOCK])
         counts += np.bincount(code, minlength=counts.size)
-    return counts.reshape(n_planes, n_bins) / len(centred)
+        if len(flat):
+            pending.append(flat + start * n_planes)
+            n_pending += len(flat)
+        if n_pending > _PENDING or (pending and start + _BLOCK >= len(centred)):
+            redo = np.concatenate(pending)
+            counts += np.bincount(_exact_codes(centred, redo, to_u, to_v, t, l, max_rho),
+                                  minlength=counts.size)
+            pending, n_pending = [], 0
+    return counts[:-1].reshape(n_planes, n_bins) / len(centred)
 
 
 def descriptor_from_signatures(signatures: np.ndarray) -> np.ndarray:
@@ -229,19 +310,15 @@ class M2DP(DescriptorExtractor):
 
         p: int = Field(4, ge=1, le=64, description="azimuths of plane normals in [-pi/2, pi/2]")
         q: int = Field(16, ge=1, le=64, description="elevations of plane normals in [0, pi/2]")
-        t: int = Field(16, ge=1, le=256, description="angle bins per plane")
-        l: int = Field(8, ge=1, le=256,  # noqa: E741
+        # The float32 binning's fixed repair margins are verified exact up to 32 bins only;
+        # more angle or radius bins would need margins that scale with them. These bounds also
+        # keep p*q*t*l (at most 4M) well inside the 2**24 bin codes float32 counts exactly.
+        t: int = Field(16, ge=1, le=32, description="angle bins per plane")
+        l: int = Field(8, ge=1, le=32,  # noqa: E741
                        description="radius bins; edges are squares of linspace(0, sqrt(max_rho))")
         sign_rule: SignRule = Field(
             "matlab", description="PCA axis signs: 'matlab' (the paper's code) or 'skew' "
                                   "(third-moment signs, rotation-invariant; beyond the paper)")
-
-        @model_validator(mode="after")
-        def _fits_float32_codes(self) -> M2DP.Params:
-            if self.p * self.q * self.t * self.l > 2**24:
-                raise ValueError(f"p*q*t*l = {self.p * self.q * self.t * self.l} signature "
-                                 f"entries; at most 2**24 = {2**24} are supported")
-            return self
 
     @property
     def dim(self) -> int:
