@@ -53,7 +53,8 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(os.cpu_count() or 1)
     print(f"machine: {os.cpu_count()} CPUs, torch {torch.__version__}, "
-          f"{torch.get_num_threads()} torch threads; 4096-point clouds; medians in ms")
+          f"{torch.get_num_threads()} torch threads; 4096-point clouds; medians in ms; "
+          f"load average {os.getloadavg()[0]:.2f} at the start (other jobs inflate it all)")
     rng = np.random.default_rng(0)
     pts = rng.normal(size=(4096, 3)) * [20.0, 20.0, 2.0]
     base = median_ms(lambda: loop_features(pts), max(3, args.repeats // 5))
@@ -85,6 +86,7 @@ def main() -> None:
     for label, ms, ratio in rows:
         print(f"{label:<{width}}  {ms:9.1f}  {ratio:5.2f}x")
     print("ratio: local features vs the per-point loop; networks vs the port's 125 ms/cloud")
+    print(f"load average {os.getloadavg()[0]:.2f} at the end")
 
 
 if __name__ == "__main__":

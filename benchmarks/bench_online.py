@@ -2,6 +2,9 @@
 on the simulated demo drive, fed frame by frame through ``seqlpd.LoopDetector.add``; plus the
 precision of the accepted closures and the pose errors of the verified ones against ground truth.
 
+``step`` = features + descriptor + search + sequence match (the add() time less the time spent
+in the verifier); ``with verification`` is the whole add().
+
     python benchmarks/bench_online.py                       # M2DP, then LPD-Light if it builds
     python benchmarks/bench_online.py --descriptors m2dp --frames 300
 """
@@ -25,7 +28,11 @@ from seqlpd.plugins.registry import build
 
 
 def pose_errors(closures: list[Any], poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rotation (degrees) and translation (m) errors of verified closures' relative poses."""
+    """Rotation (degrees) and translation (m) errors of verified closures' relative poses.
+
+    The verifier's pose maps query points into the match frame, so the truth is
+    ``inv(pose[match]) @ pose[query]``; the error is the residual transform between the two.
+    """
     rot, trans = [], []
     for c in closures:
         if c.relative_pose is None:
@@ -33,8 +40,33 @@ def pose_errors(closures: list[Any], poses: np.ndarray) -> tuple[np.ndarray, np.
         gt = np.linalg.inv(poses[c.match]) @ poses[c.query]
         d = np.linalg.inv(gt) @ c.relative_pose
         rot.append(np.degrees(np.arccos(np.clip((np.trace(d[:3, :3]) - 1) / 2, -1, 1))))
-        trans.append(np.linalg.norm(c.relative_pose[:3, 3] - gt[:3, 3]))
+        trans.append(float(np.linalg.norm(d[:3, 3])))
     return np.asarray(rot), np.asarray(trans)
+
+
+def stat(x: np.ndarray, q: float) -> float | None:
+    """Percentile ``q`` of ``x``, None when empty."""
+    return float(np.percentile(x, q)) if np.size(x) else None
+
+
+class Clock:
+    """Wraps a bound method and records the milliseconds of each call of the current frame."""
+
+    def __init__(self, fn: Any) -> None:
+        self.fn, self.frame_ms, self.calls = fn, 0.0, 0
+
+    def __call__(self, *a: Any, **k: Any) -> Any:
+        t0 = time.perf_counter()
+        try:
+            return self.fn(*a, **k)
+        finally:
+            self.frame_ms += (time.perf_counter() - t0) * 1000
+            self.calls += 1
+
+    def take(self) -> float:
+        """This frame's time, and reset."""
+        ms, self.frame_ms = self.frame_ms, 0.0
+        return ms
 
 
 def run(descriptor: str, dataset: Any, frames: int, verifier: str, radius: float
@@ -50,13 +82,23 @@ def run(descriptor: str, dataset: Any, frames: int, verifier: str, radius: float
                            "search": {"mode": "coarse_to_fine", "top_clusters": 3}}
     det = LoopDetector.from_config(cfg, verifier=verifier, recluster="background",
                                    min_cluster_frames=100, recluster_every=200)
-    ms = np.empty(frames)
+    describe = Clock(det.descriptor.describe)
+    det.descriptor.describe = describe  # type: ignore[method-assign]
+    verify = None
+    if det.verifier is not None:
+        verify = Clock(det.verifier.verify)
+        det.verifier.verify = verify  # type: ignore[method-assign]
+    ms, d_ms, v_ms = np.empty(frames), np.empty(frames), np.zeros(frames)
     for i in range(frames):
         f = dataset[i]
         t0 = time.perf_counter()
         det.add(f.points, timestamp=f.timestamp, pose=f.pose)
         ms[i] = (time.perf_counter() - t0) * 1000
+        d_ms[i] = describe.take()
+        if verify is not None:
+            v_ms[i] = verify.take()
     det.close()
+    step = ms - v_ms  # features + descriptor + search + sequence match
     poses = dataset.poses[:frames]
     gt = loop_ground_truth(poses, radius=radius, min_gap_frames=50)
     cl = det.closures
@@ -65,16 +107,26 @@ def run(descriptor: str, dataset: Any, frames: int, verifier: str, radius: float
     loops = int(gt.query_has_loop.sum())
     hit = len({c.query for c, ok in zip(cl, correct, strict=True) if ok})
     rot, trans = pose_errors([c for c, ok in zip(cl, correct, strict=True) if ok], poses)
+    rot_bad, _ = pose_errors([c for c, ok in zip(cl, correct, strict=True) if not ok], poses)
+    ran = v_ms > 0
     out = {"descriptor": descriptor, "frames": frames, "verifier": verifier,
-           "ms_median": float(np.median(ms)), "ms_p95": float(np.percentile(ms, 95)),
+           "load_average": os.getloadavg(),
+           "step_ms_median": float(np.median(step)), "step_ms_p95": stat(step, 95),
+           "describe_ms_median": float(np.median(d_ms)), "describe_ms_p95": stat(d_ms, 95),
+           "search_match_ms_median": float(np.median(step - d_ms)),
+           "with_verification_ms_median": float(np.median(ms)), "with_verification_ms_p95":
+           stat(ms, 95), "verify_ms_median_when_run": stat(v_ms[ran], 50),
+           "verify_ms_p95_when_run": stat(v_ms[ran], 95), "frames_verified": int(ran.sum()),
            "closures": len(cl), "correct": int(correct.sum()),
            "precision": float(correct.mean()) if len(cl) else float("nan"),
            "recall": hit / loops if loops else float("nan"), "queries_with_loop": loops,
            "reverse_closures": int(sum(c.reverse for c in cl)),
-           "rot_err_deg_median": float(np.median(rot)) if rot.size else None,
-           "rot_err_deg_max": float(rot.max()) if rot.size else None,
-           "trans_err_m_median": float(np.median(trans)) if trans.size else None,
-           "trans_err_m_max": float(trans.max()) if trans.size else None,
+           "verified_accepted": int(sum(c.relative_pose is not None for c in cl)),
+           "verified_rejected": det.stats.candidates_rejected_verification,
+           "rot_err_deg_median": stat(rot, 50), "rot_err_deg_p95": stat(rot, 95),
+           "rot_err_deg_max": stat(rot, 100), "trans_err_m_median": stat(trans, 50),
+           "trans_err_m_p95": stat(trans, 95), "trans_err_m_max": stat(trans, 100),
+           "wrong_closures_rot_err_deg_median": stat(rot_bad, 50),
            "stats": vars(det.stats)}
     print(json.dumps(out, indent=1), flush=True)
     return out
@@ -87,12 +139,15 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=0, help="0 = the whole drive")
     ap.add_argument("--verifier", default="gicp")
     ap.add_argument("--radius", type=float, default=4.0)
-    ap.add_argument("--json", type=Path)
+    ap.add_argument("--json", type=Path, default=Path(__file__).resolve().parent
+                    / "results" / "online.json")
     args = ap.parse_args()
     import torch
 
     print(f"machine: {os.cpu_count()} CPUs (shared with other jobs: medians), torch threads "
-          f"{torch.get_num_threads()}")
+          f"{torch.get_num_threads()}, load average {os.getloadavg()}. LPD-Light runs with "
+          f"untrained (random) weights unless a checkpoint is configured: its time is real, "
+          f"its closures are not meaningful")
     ds = build("dataset", "sim", route="demo", seed=7)
     n = len(ds) if args.frames == 0 else min(args.frames, len(ds))
     rows = []

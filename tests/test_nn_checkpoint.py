@@ -96,3 +96,50 @@ def test_descriptor_bad_input() -> None:
         d.describe([bad])
     with pytest.raises(DataError, match="no such file"):
         build("descriptor", "pointnetvlad", weights="/nope.pt").describe([bad[1:]])
+
+
+def test_descriptor_takes_the_training_size_from_the_checkpoint(tmp_path: Path) -> None:
+    m = build_model("lpd_light", **SMALL).eval()
+    path = save_checkpoint(tmp_path / "m.pt", m, "lpd_light", SMALL,
+                           config={"data": {"num_points": 96}})
+    d = build("descriptor", "lpd_light", weights=str(path), output_dim=16, device="cpu")
+    assert d.input_points == 96
+    assert build("descriptor", "lpd_light", weights=str(path), output_dim=16,
+                 num_points=128).input_points == 128
+    assert build("descriptor", "lpd_light", weights=None, output_dim=16).input_points == 4096
+    # Ground removal drops the floor before resampling, as the training submaps were made.
+    rng = np.random.default_rng(0)
+    floor = np.c_[rng.uniform(-20, 20, (3000, 2)), rng.normal(0, 0.02, 3000)]
+    poles = np.concatenate([np.c_[rng.normal(x, 0.2, 300), rng.normal(y, 0.2, 300),
+                                  rng.uniform(0.3, 5, 300)]
+                            for x, y in ((3, 4), (-6, 2), (5, -7), (-2, -8))])
+    cloud = np.concatenate([floor, poles])
+    g = build("descriptor", "lpd_light", weights=str(path), output_dim=16, remove_ground=True)
+
+    def low_share(x: np.ndarray) -> float:
+        z = x[:, 2]
+        return float(np.mean(z < z.min() + 0.05 * np.ptp(z)))
+
+    assert g.prepare(cloud).shape == (96, 7)
+    assert low_share(g.prepare(cloud)) < 0.15 < 0.5 < low_share(d.prepare(cloud))
+
+
+def test_shipped_weights_match_their_manifest() -> None:
+    import hashlib
+
+    from seqlpd.descriptors.learned import WEIGHTS_DIR, shipped_weights
+
+    shipped = shipped_weights()
+    if not shipped:
+        pytest.skip(f"no weights shipped under {WEIGHTS_DIR}")
+    for name, entry in shipped.items():
+        f = WEIGHTS_DIR / entry["file"]
+        assert f.stat().st_size < 42e6, f"{f} is over the ~40 MB limit"
+        assert hashlib.sha256(f.read_bytes()).hexdigest() == entry["sha256"]
+        ck = load_checkpoint(f, architecture=name)
+        assert all(v.dtype == torch.float16 for v in ck.state_dict.values()
+                   if v.is_floating_point())
+        held = entry["metrics"]["held_out"]
+        # Only shipped because it beats the untrained network on unseen worlds.
+        assert held["trained"]["recall@1"] >= held["untrained"]["recall@1"] + 5.0
+        assert "not the paper's" in entry["recipe"]

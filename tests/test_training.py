@@ -90,3 +90,65 @@ def test_training_beats_untrained(tmp_path: Path) -> None:
     losses = [h["loss"] for h in res.history]
     assert losses[-1] < losses[0]
     assert res.history[-1]["recall@1"] > res.untrained["recall@1"]
+
+
+def test_time_limit_stops_after_the_epoch(tmp_path: Path) -> None:
+    cfg = parse_train_config({**TINY, "out": str(tmp_path), "epochs": 5, "time_limit_s": 1e-3,
+                              "validate_every": 0})
+    res = train(cfg)
+    assert res.stopped_early and len(res.history) == 1
+    assert res.history[0]["steps"] == 2 and res.history[0]["step_s"] > 0
+
+
+def test_sim_places_are_cut_once_and_cached(tmp_path: Path,
+                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    from seqlpd.training import data
+
+    monkeypatch.setenv("SEQLPD_CACHE", str(tmp_path))
+    first = data.sim_places([1], frames=24, num_points=64, stride=2.0)
+    assert first.clouds.shape[1:] == (64, 3) and len(first) >= 2
+    assert set(first.run.tolist()) == {0, 1} and np.all(np.diff(first.run) >= 0)
+    assert list(tmp_path.glob("*/submaps-n64-s2-seed1-*.npz"))
+
+    def fail(*_: object, **__: object) -> None:
+        raise AssertionError("submaps were cut again instead of read from the cache")
+
+    monkeypatch.setattr("seqlpd.data.submaps.pointnetvlad_submaps", fail)
+    again = data.sim_places([1], frames=24, num_points=64, stride=2.0)
+    np.testing.assert_array_equal(again.clouds, first.clouds)
+    np.testing.assert_array_equal(again.positions, first.positions)
+
+
+def test_ship_weights_refuses_no_gain_and_auto_picks_up(tmp_path: Path,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    from seqlpd.descriptors import learned
+    from seqlpd.errors import DataError
+    from seqlpd.nn.checkpoint import build_model, load_checkpoint, save_checkpoint
+    from seqlpd.plugins.registry import build
+    from seqlpd.training.export import ship_weights
+
+    small = {"output_dim": 16, "clusters": 4}
+    ck = save_checkpoint(tmp_path / "best.pt", build_model("lpd_light", **small), "lpd_light",
+                         small, config={"data": {"train_seeds": [0, 1], "num_points": 64}})
+    dest = tmp_path / "weights"
+    dest.mkdir()
+    same = {"seeds": [9], "trained": {"recall@1": 40.0}, "untrained": {"recall@1": 40.0}}
+    with pytest.raises(DataError, match="does not beat"):
+        ship_weights(ck, "lpd_light", same, "test recipe, not the paper's", dest)
+    leak = {**same, "seeds": [1], "trained": {"recall@1": 60.0}}
+    with pytest.raises(DataError, match="used in training"):
+        ship_weights(ck, "lpd_light", leak, "test recipe, not the paper's", dest)
+    entry = ship_weights(ck, "lpd_light", {**leak, "seeds": [9]}, "test, not the paper's", dest)
+    assert entry["data_seeds"] == {"train": [0, 1], "validation": None, "held_out": [9]}
+    half = load_checkpoint(dest / "lpd_light.pt")
+    assert all(v.dtype == torch.float16 for v in half.state_dict.values()
+               if v.is_floating_point())
+    monkeypatch.setattr(learned, "WEIGHTS_DIR", dest)
+    monkeypatch.setattr(learned, "MANIFEST", dest / "manifest.json")
+    d = build("descriptor", "lpd_light", output_dim=16, device="cpu")
+    assert d.input_points == 64          # the shipped checkpoint's training size
+    out = d.describe([np.random.default_rng(0).normal(size=(200, 3))])
+    assert out.shape == (1, 16) and np.isfinite(out).all()
+    (dest / "lpd_light.pt").write_bytes(b"tampered")
+    with pytest.raises(DataError, match="sha256"):
+        build("descriptor", "lpd_light", output_dim=16).describe([np.ones((100, 3))])

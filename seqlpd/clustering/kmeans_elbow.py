@@ -28,6 +28,10 @@ class KMeansElbowParams(Params):
     max_distance: float | None = Field(None, gt=0, description="the cap D; None disables it")
     max_clusters: int = Field(4096, ge=1)
     elbow_sample: int = Field(5000, ge=10, description="descriptors used to draw the curve")
+    k: int | None = Field(None, ge=1, description="use this K and skip the elbow search")
+    fit_sample: int | None = Field(None, ge=10, description="fit the final K-means on this "
+                                   "many descriptors, then assign all to the nearest centre; "
+                                   "None fits on all")
     seed: int = 0
 
     @model_validator(mode="after")
@@ -51,6 +55,16 @@ def elbow_k(ks: np.ndarray, distortion: np.ndarray) -> int:
     return int(ks[int(np.argmax((1 - x) - y))])
 
 
+def nearest_centre(x: np.ndarray, centres: np.ndarray, chunk: int = 65536) -> np.ndarray:
+    """Index of the nearest centre of every row of ``x``, in chunks to bound memory."""
+    c = centres.astype(np.float32)
+    cc = np.einsum("ij,ij->i", c, c)
+    out = np.empty(len(x), np.int64)
+    for s in range(0, len(x), chunk):
+        out[s:s + chunk] = np.argmin(cc[None] - 2 * (x[s:s + chunk] @ c.T), axis=1)
+    return out
+
+
 class KMeansElbow(Clusterer):
     """K-means++ with K chosen by the elbow method and the SeqLPD distance cap D."""
 
@@ -70,15 +84,27 @@ class KMeansElbow(Clusterer):
         p = self.params
         n = descriptors.shape[0]
         rng = np.random.default_rng(p.seed)
-        sample = descriptors if n <= p.elbow_sample else descriptors[
-            np.sort(rng.choice(n, p.elbow_sample, replace=False))]
-        k_hi = min(p.k_max, sample.shape[0])
-        k_lo = min(p.k_min, k_hi)
-        ks = np.unique(np.round(np.geomspace(k_lo, k_hi, p.n_candidates)).astype(int))
-        distortion = np.array([self._kmeans(sample, int(k), p.seed).inertia_ for k in ks])
-        k = elbow_k(ks, distortion)
-        km = self._kmeans(descriptors, k, p.seed)
-        labels, centres = km.labels_.astype(np.int64), km.cluster_centers_.astype(np.float32)
+        if p.k is not None:
+            k = min(p.k, n)
+            ks, distortion = np.array([k]), np.zeros(0)
+        else:
+            sample = descriptors if n <= p.elbow_sample else descriptors[
+                np.sort(rng.choice(n, p.elbow_sample, replace=False))]
+            k_hi = min(p.k_max, sample.shape[0])
+            k_lo = min(p.k_min, k_hi)
+            ks = np.unique(np.round(np.geomspace(k_lo, k_hi, p.n_candidates)).astype(int))
+            distortion = np.array([self._kmeans(sample, int(k), p.seed).inertia_ for k in ks])
+            k = elbow_k(ks, distortion)
+        if p.fit_sample is not None and n > p.fit_sample:
+            # A subsample fixes the centres at a fraction of the cost; every descriptor is then
+            # labelled by its nearest centre, which is what a full K-means step would do.
+            fit_idx = np.sort(rng.choice(n, p.fit_sample, replace=False))
+            centres = self._kmeans(descriptors[fit_idx], k, p.seed).cluster_centers_.astype(
+                np.float32)
+            labels = nearest_centre(descriptors, centres)
+        else:
+            km = self._kmeans(descriptors, k, p.seed)
+            labels, centres = km.labels_.astype(np.int64), km.cluster_centers_.astype(np.float32)
         splits = 0
         if p.max_distance is not None:
             labels, centres, splits = self._enforce_cap(descriptors, labels, centres)
@@ -87,7 +113,10 @@ class KMeansElbow(Clusterer):
             "elbow_k": k, "k": int(centres.shape[0]), "splits_for_cap": splits,
             "k_candidates": ks.tolist(), "distortion": [float(d) for d in distortion],
             "max_member_distance": float(radius.max()),
-            "reason": (f"elbow of the distortion curve over K={ks.tolist()} gave K={k}"
+            "reason": ((f"K={k} given" if p.k is not None else
+                        f"elbow of the distortion curve over K={ks.tolist()} gave K={k}")
+                       + (f"; centres fitted on {p.fit_sample} of {n}"
+                          if p.fit_sample is not None and n > p.fit_sample else "")
                        + (f"; {splits} splits enforced D={p.max_distance}" if splits else "")),
         }
         logger.info("kmeans_elbow: %s", self.info_["reason"])

@@ -30,6 +30,7 @@ logger = logging.getLogger(__name__)
 
 WEIGHTS_DIR = Path(__file__).resolve().parents[1] / "assets" / "weights"
 MANIFEST = WEIGHTS_DIR / "manifest.json"
+DEFAULT_POINTS = 4096
 
 
 def shipped_weights() -> dict[str, dict[str, Any]]:
@@ -69,12 +70,17 @@ class LearnedParams(Params):
         "shipped one of this architecture if any; null: untrained (for training/tests)")
     device: Literal["auto", "cpu", "cuda"] = "auto"
     batch_size: int = Field(8, ge=1)
-    num_points: int = Field(4096, ge=32)
+    num_points: int | None = Field(
+        None, ge=32, description="points per cloud fed to the network; default: the size "
+        "the checkpoint was trained at (its config's data.num_points), else 4096")
     output_dim: int = Field(256, ge=1)
     resample: bool = Field(True, description="bring clouds to num_points; if false, other "
                            "sizes are an error")
     normalise: bool = Field(True, description="centre and scale each cloud as the "
                             "PointNetVLAD submaps are")
+    remove_ground: bool = Field(False, description="remove each cloud's ground plane "
+                                "(RANSAC) first, as the training submaps were; for raw scans, "
+                                "not for submaps that are already ground-free")
     threads: int | None = Field(None, ge=1, description="torch CPU threads (default: all)")
     seed: int = 0
 
@@ -89,6 +95,7 @@ class LearnedDescriptor(DescriptorExtractor):
     params: LearnedParams
 
     min_points: ClassVar[int] = 21
+    _points: int
 
     @property
     def dim(self) -> int:
@@ -117,6 +124,7 @@ class LearnedDescriptor(DescriptorExtractor):
             if weights is None:
                 logger.warning("%s: no shipped weights; using an UNTRAINED network (seed %d). "
                                "Pass weights: PATH for a trained one", self.name, p.seed)
+        trained_points = None
         if weights is None:
             torch.manual_seed(p.seed)
             model = build_model(self.architecture, output_dim=p.output_dim)
@@ -124,7 +132,16 @@ class LearnedDescriptor(DescriptorExtractor):
             ck = load_checkpoint(resolve_weights(weights, self.architecture),
                                  architecture=self.architecture, output_dim=p.output_dim)
             model = ck.model()
+            trained_points = ck.config.get("data", {}).get("num_points")
+        # The network sees the density it was trained at unless the user says otherwise.
+        self._points = int(p.num_points or trained_points or DEFAULT_POINTS)
         return model.to(self.device).eval()
+
+    @property
+    def input_points(self) -> int:
+        """Points per cloud fed to the network (resolved when the model loads)."""
+        _ = self.model
+        return self._points
 
     @cached_property
     def device(self) -> str:
@@ -139,11 +156,13 @@ class LearnedDescriptor(DescriptorExtractor):
 
     def prepare(self, cloud: np.ndarray, index: int = 0) -> np.ndarray:
         """One cloud as the network's ``(num_points, 3 + F)`` float32 input."""
-        from seqlpd.data.submaps import downsample_to, normalise
+        from seqlpd.data.submaps import downsample_to, normalise, remove_ground
 
         p = self.params
         pts = np.asarray(cloud, dtype=np.float64)[:, :3]
-        n = p.num_points
+        if p.remove_ground:
+            pts = remove_ground(pts, "ransac", seed=p.seed + index)
+        n = self.input_points
         if pts.shape[0] != n:
             if not p.resample:
                 raise InputError(f"{self.name}: cloud {index} has {pts.shape[0]} points, the "

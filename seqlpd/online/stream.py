@@ -38,6 +38,9 @@ def run_online(config: str | Path | dict[str, Any], data: str | Path | None, out
 
     pipe = Pipeline.from_config(config)
     dataset = pipe.open_dataset(data)
+    if "recluster" not in pipe.cfg.online.model_fields_set:
+        # A run's results must not depend on when a background re-clustering finishes.
+        online.setdefault("recluster", "sync")
     det = LoopDetector.from_config(config, verifier=verifier, **online)
     folder = RunFolder(out, pipe.cfg.name + "_online")
     try:

@@ -24,7 +24,11 @@ class DataConfig(_Strict):
     val_seeds: list[int] = Field(default_factory=lambda: [1000, 1001])
     runs: int = Field(2, ge=2)
     places: int = Field(40, ge=4, description="toy: submaps per run")
-    frames: int = Field(300, ge=10, description="sim: scans per drive")
+    frames: int = Field(300, ge=0, description="sim: scans per drive (0: the whole route, "
+                        "for the demo route)")
+    route: Literal["procedural", "demo"] = Field("procedural", description="sim: the route; "
+                                                 "'demo' loops back in both directions")
+    stride: float = Field(10.0, gt=0, description="sim: metres between submaps")
     num_points: int = Field(4096, ge=32)
     positive_radius: float = 10.0
     negative_radius: float = 50.0
@@ -63,6 +67,8 @@ class TrainConfig(_Strict):
     queries_per_step: int = Field(1, ge=1)
     epochs: int = Field(20, ge=1)
     steps_per_epoch: int | None = Field(None, ge=1, description="default: every query once")
+    time_limit_s: float | None = Field(None, gt=0, description="stop after the epoch in "
+                                       "which this much training wall time has passed")
     seed: int = 0
     device: Literal["auto", "cpu", "cuda"] = "auto"
     threads: int | None = Field(None, ge=1)

@@ -15,7 +15,9 @@ Worlds are placed 100 km apart, so that places of different worlds are always ne
 from __future__ import annotations
 
 import logging
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -26,6 +28,8 @@ from seqlpd.errors import DataError
 logger = logging.getLogger(__name__)
 
 WORLD_SPACING = 100_000.0
+#: bump when the cached submaps would change
+SUBMAP_CACHE_VERSION = 1
 
 
 @dataclass
@@ -122,25 +126,52 @@ def toy_places(seeds: list[int], *, runs: int = 2, places: int = 40, stride: flo
 
 
 def sim_places(seeds: list[int], *, runs: int = 2, frames: int = 300, num_points: int = 4096,
-               route: str = "procedural", sensor: str = "vlp16") -> PlaceSet:
-    """Drives of :mod:`seqlpd.sim` (cached), cut into PointNetVLAD submaps (20 m, every 10 m).
+               route: str = "procedural", sensor: str = "vlp16",
+               stride: float = 10.0) -> PlaceSet:
+    """Drives of :mod:`seqlpd.sim` (cached), cut into PointNetVLAD submaps (20 m, every
+    ``stride`` metres, ground removed, ``num_points`` points).
 
     One drive per world seed; its frames are split in time into ``runs`` equal parts, so
-    that run ``r`` revisits what earlier runs saw wherever the route loops back.
+    that run ``r`` revisits what earlier runs saw wherever the route loops back (the
+    ``demo`` route always does, in both directions). The submaps of each drive are cached
+    beside it (``submaps-*.npz``), because cutting them (one RANSAC ground fit per scan)
+    costs more than a short training run's data loading should.
     """
-    from seqlpd.data.kitti import KittiOdometry
-    from seqlpd.data.submaps import pointnetvlad_submaps
     from seqlpd.sim import cached_sequence
 
     clouds, pos, run_id, world_id = [], [], [], []
     for w, seed in enumerate(seeds):
         path = cached_sequence(seed=seed, frames=frames, route=route, sensor=sensor)
-        ds = KittiOdometry(path=str(path))
-        for sm in pointnetvlad_submaps(ds, n_points=num_points, seed=seed):
-            clouds.append(sm.points.astype(np.float32))
-            pos.append(sm.pose[:2, 3] + np.array([w * WORLD_SPACING, 0.0]))
-            run_id.append(min(sm.centre_frame * runs // len(ds), runs - 1))
-            world_id.append(w)
-    if not clouds:
+        pts, xy, centre, n_frames = _drive_submaps(path, num_points, stride, seed)
+        clouds.append(pts)
+        pos.append(xy + np.array([w * WORLD_SPACING, 0.0]))
+        run_id.append(np.minimum(centre * runs // n_frames, runs - 1))
+        world_id.append(np.full(len(xy), w))
+    if sum(len(c) for c in clouds) == 0:
         raise DataError(f"simulated worlds {seeds} gave no submaps; simulate more frames")
-    return PlaceSet(np.stack(clouds), np.asarray(pos), np.asarray(run_id), np.asarray(world_id))
+    return PlaceSet(np.concatenate(clouds).astype(np.float32), np.concatenate(pos),
+                    np.concatenate(run_id), np.concatenate(world_id))
+
+
+def _drive_submaps(path: Path, num_points: int, stride: float,
+                   seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """``(clouds, xy, centre frames, frame count)`` of one drive, from its cache if built."""
+    from seqlpd.data.kitti import KittiOdometry
+    from seqlpd.data.submaps import pointnetvlad_submaps
+
+    cache = path / f"submaps-n{num_points}-s{stride:g}-seed{seed}-v{SUBMAP_CACHE_VERSION}.npz"
+    if cache.is_file():
+        z = np.load(cache)
+        return z["clouds"], z["xy"], z["centre"], int(z["n_frames"])
+    ds = KittiOdometry(path=str(path))
+    subs = list(pointnetvlad_submaps(ds, n_points=num_points, stride=stride, seed=seed))
+    if not subs:
+        raise DataError(f"{path}: no submaps (drive shorter than one 20 m submap)")
+    clouds = np.stack([s.points for s in subs]).astype(np.float32)
+    xy = np.stack([s.pose[:2, 3] for s in subs])
+    centre = np.array([s.centre_frame for s in subs], dtype=np.int64)
+    tmp = cache.with_name(cache.name + ".tmp.npz")
+    np.savez(tmp, clouds=clouds, xy=xy, centre=centre, n_frames=len(ds))
+    os.replace(tmp, cache)   # atomic: a concurrent reader never sees half a file
+    logger.info("cut %d submaps of %s into %s", len(subs), path.name, cache.name)
+    return clouds, xy, centre, len(ds)

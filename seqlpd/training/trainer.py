@@ -39,6 +39,7 @@ class TrainResult:
     untrained: dict[str, float] = field(default_factory=dict)
     last: Path | None = None
     best: Path | None = None
+    stopped_early: bool = False
 
 
 def learning_rate(cfg: TrainConfig, epoch: int) -> float:
@@ -59,7 +60,8 @@ def load_places(d: DataConfig, seeds: list[int]) -> PlaceSet:
     """Build the places of ``seeds`` from the configured source."""
     if d.source == "toy":
         return toy_places(seeds, runs=d.runs, places=d.places, num_points=d.num_points)
-    return sim_places(seeds, runs=d.runs, frames=d.frames, num_points=d.num_points)
+    return sim_places(seeds, runs=d.runs, frames=d.frames, num_points=d.num_points,
+                      route=d.route, stride=d.stride)
 
 
 def network_inputs(places: PlaceSet, architecture: str) -> np.ndarray:
@@ -130,7 +132,9 @@ def train(cfg: TrainConfig, *, resume: bool = False,
 
     best = max((h.get("recall@1", -1.0) for h in result.history), default=-1.0)
     steps = cfg.steps_per_epoch or int(np.ceil(sampler.queries.size / cfg.queries_per_step))
+    t_train = time.perf_counter()
     for epoch in range(start, cfg.epochs):
+        t_epoch = time.perf_counter()
         lr = learning_rate(cfg, epoch)
         for g in opt.param_groups:
             g["lr"] = lr
@@ -138,7 +142,9 @@ def train(cfg: TrainConfig, *, resume: bool = False,
             sampler.set_embeddings(embed(model, train_in, device))
         model.train()
         losses = _run_epoch(cfg, model, opt, sampler, train_in, device, steps, epoch)
-        row: dict[str, float] = {"epoch": epoch, "lr": lr, "loss": float(np.mean(losses))}
+        row: dict[str, float] = {"epoch": epoch, "lr": lr, "loss": float(np.mean(losses)),
+                                 "steps": steps,
+                                 "step_s": (time.perf_counter() - t_epoch) / steps}
         if val_set is not None and val_in is not None and (epoch + 1) % cfg.validate_every == 0:
             row.update(recall_on(val_set, embed(model, val_in, device)))
         result.history.append(row)
@@ -153,8 +159,16 @@ def train(cfg: TrainConfig, *, resume: bool = False,
             result.best = save_checkpoint(out / "best.pt", model, cfg.architecture, arch_params,
                                           config=config_dict or cfg.model_dump(),
                                           metrics={**metrics, "best_epoch": epoch})
+        spent = time.perf_counter() - t_train
+        if cfg.time_limit_s is not None and spent > cfg.time_limit_s and epoch + 1 < cfg.epochs:
+            logger.warning("time limit %.0f s reached after epoch %d (%.0f s); stopping early",
+                           cfg.time_limit_s, epoch, spent)
+            result.stopped_early = True
+            break
     (out / "metrics.json").write_text(json.dumps({"history": result.history,
-                                                  "untrained": result.untrained}, indent=2))
+                                                  "untrained": result.untrained,
+                                                  "stopped_early": result.stopped_early},
+                                                 indent=2))
     return result
 
 

@@ -1,0 +1,122 @@
+"""Results on held-out simulated worlds, in the layout of SeqLPD's Table I.
+
+Recall@1 and Recall@1% (PointNetVLAD protocol, 25 m, ``seqlpd.eval.place_recognition``) for
+M2DP, PointNetVLAD and LPD-Light, each as single-frame retrieval and with sequence matching.
+The sequence rows use SeqLPD's own 5-consecutive-query variant
+(``evaluate_sequence_recall``: a window of 5 consecutive queries succeeds when more than 3 of
+them retrieve a true neighbour), not the SeqSLAM matcher.
+
+Data: the simulator's demo route (a block loop, driven again and then back the other way) in
+worlds whose seeds no training run used, cut into 4096-point PointNetVLAD submaps (20 m,
+every ``--stride`` m). Each drive is split in time into 2 runs; run r of every world is
+pooled into run r's database, so each query competes with all held-out worlds' places.
+Learned models resample the submaps to their checkpoint's training size themselves.
+
+    python benchmarks/table1.py [--seeds 300 301 302] [--lpd-light PATH] [--pointnetvlad PATH]
+
+Without checkpoint paths the shipped weights are used (``weights: auto``); untrained rows are
+always printed for comparison.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import platform
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from seqlpd.descriptors.learned import shipped_weights
+from seqlpd.eval.place_recognition import (
+    evaluate_recall,
+    evaluate_sequence_recall,
+    sets_from_positions,
+)
+from seqlpd.plugins.registry import build
+from seqlpd.training.data import PlaceSet, sim_places
+
+
+def describe(name: str, params: dict[str, Any], places: PlaceSet) -> tuple[np.ndarray, float]:
+    """Descriptors of all places and the mean ms per cloud (data preparation included)."""
+    d = build("descriptor", name, **params)
+    t = time.perf_counter()
+    out = d.describe(list(places.clouds))
+    return np.asarray(out, dtype=np.float64), (time.perf_counter() - t) * 1e3 / len(places)
+
+
+def recalls(places: PlaceSet, desc: np.ndarray) -> dict[str, float]:
+    """Single-frame and sequence Recall@1 / @1%, runs pooled over worlds."""
+    runs = [np.flatnonzero(places.run == r) for r in np.unique(places.run)]
+    pos = [places.positions[r] for r in runs]
+    sets = sets_from_positions(pos, pos, radius=25.0, name="held-out sim")
+    per_run = [desc[r] for r in runs]
+    single = evaluate_recall(sets, per_run, per_run)
+    seq = evaluate_sequence_recall(sets, per_run, per_run, window=5, min_correct=4)
+    return {"recall@1": single.recall_at_1, "recall@1%": single.recall_1pct,
+            "seq_recall@1": seq.recall_at_1, "seq_recall@1%": seq.recall_1pct,
+            "queries": single.n_evaluated, "windows": seq.n_evaluated}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[300, 301, 302])
+    ap.add_argument("--stride", type=float, default=5.0)
+    ap.add_argument("--lpd-light", default="auto", help="checkpoint path or 'auto'")
+    ap.add_argument("--pointnetvlad", default="auto", help="checkpoint path or 'auto'")
+    ap.add_argument("--json", type=Path, default=None, help="also write the figures here")
+    args = ap.parse_args()
+    logging.basicConfig(level=logging.WARNING)
+    import torch
+
+    places = sim_places(args.seeds, runs=2, frames=0, num_points=4096, route="demo",
+                        stride=args.stride)
+    n_db = [int((places.run == r).sum()) for r in (0, 1)]
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
+          f"torch {torch.__version__} ({torch.get_num_threads()} threads), load average "
+          f"{os.getloadavg()[0]:.1f}")
+    print(f"held-out worlds {args.seeds} (demo route), {len(places)} submaps of 4096 points "
+          f"every {args.stride:g} m; database sizes per run {n_db} -> Recall@1% uses "
+          f"{[max(round(n / 100), 1) for n in n_db]} candidates")
+    rows: list[tuple[str, str, dict[str, Any]]] = [("M2DP", "m2dp", {})]
+    for label, name, weights in (("PointNetVLAD", "pointnetvlad", args.pointnetvlad),
+                                 ("LPD-Light", "lpd_light", args.lpd_light)):
+        rows.append((f"{label} (untrained)", name, {"weights": None, "num_points": 512}))
+        if weights == "auto" and name not in shipped_weights():
+            print(f"{label}: no shipped weights and no --{name.replace('_', '-')} PATH; "
+                  f"trained row skipped")
+            continue
+        rows.append((label, name, {"weights": weights}))
+    results: dict[str, dict[str, float]] = {}
+    for label, name, params in rows:
+        try:
+            desc, ms = describe(name, {**params, **({"remove_ground": False}
+                                                    if name != "m2dp" else {})}, places)
+        except Exception as exc:  # a missing checkpoint should not hide the other rows
+            print(f"{label}: skipped ({type(exc).__name__}: {exc})")
+            continue
+        results[label] = {**recalls(places, desc), "ms_per_cloud": ms}
+    print()
+    print("| method | Recall@1 | Recall@1% | with sequence matching: Recall@1 | Recall@1% |")
+    print("|---|---|---|---|---|")
+    for label, r in results.items():
+        print(f"| {label} | {r['recall@1']:.1f} | {r['recall@1%']:.1f} | "
+              f"{r['seq_recall@1']:.1f} | {r['seq_recall@1%']:.1f} |")
+    first = next(iter(results.values()), None)
+    if first is not None:
+        print(f"\n{first['queries']} single-frame queries and {first['windows']} 5-query "
+              f"windows, summed over the 2 ordered run pairs")
+    if args.json:
+        protocol = ("PointNetVLAD protocol (25 m, Recall@1 and @1%), demo route, 2 runs per "
+                    f"world pooled over worlds, 4096-point submaps every {args.stride:g} m; "
+                    "sequence: SeqLPD 5-query windows, >3 of 5 correct")
+        args.json.write_text(json.dumps({"seeds": args.seeds, "stride": args.stride,
+                                         "protocol": protocol, "results": results}, indent=2))
+
+
+if __name__ == "__main__":
+    main()
