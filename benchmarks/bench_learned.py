@@ -14,6 +14,8 @@ import os
 import statistics
 import time
 from collections.abc import Callable
+from functools import partial
+from typing import Any
 
 import numpy as np
 import torch
@@ -59,12 +61,14 @@ def main() -> None:
     pts = rng.normal(size=(4096, 3)) * [20.0, 20.0, 2.0]
     base = median_ms(lambda: loop_features(pts), max(3, args.repeats // 5))
     rows = [("local features, per-point loop (baseline)", base, 1.0)]
-    for label, kw in [("local features k=20 (4)", {}),
-                      ("local features k=20 (all 10)", {"features": LPD_NET_FEATURES}),
-                      ("local features adaptive k 20..100 (4)", {"adaptive": True}),
-                      ("local features adaptive k (all 10)",
-                       {"adaptive": True, "features": LPD_NET_FEATURES})]:
-        ms = median_ms(lambda kw=kw: local_features(pts, **kw), args.repeats)
+    variants: list[tuple[str, dict[str, Any]]] = [
+        ("local features k=20 (4)", {}),
+        ("local features k=20 (all 10)", {"features": LPD_NET_FEATURES}),
+        ("local features adaptive k 20..100 (4)", {"adaptive": True}),
+        ("local features adaptive k (all 10)", {"adaptive": True, "features": LPD_NET_FEATURES}),
+    ]
+    for label, kw in variants:
+        ms = median_ms(partial(local_features, pts, **kw), args.repeats)
         rows.append((label, ms, base / ms))
     try:
         from seqlpd.plugins.registry import build
@@ -79,7 +83,7 @@ def main() -> None:
         for b in (1, 8):
             x = torch.randn(b, 4096, ch)
             with torch.inference_mode():
-                ms = median_ms(lambda x=x, model=model: model(x), max(3, args.repeats // 3))
+                ms = median_ms(partial(model, x), max(3, args.repeats // 3))
             rows.append((f"{arch} batch {b} (per cloud)", ms / b, port / (ms / b)))
     width = max(len(r[0]) for r in rows)
     print(f"{'what':<{width}}  {'ms':>9}  ratio")

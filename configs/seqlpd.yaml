@@ -1,11 +1,13 @@
 # The paper's pipeline (SeqLPD): LPD-Light descriptors, K-means++ with the elbow method,
 # coarse-to-fine search and SeqSLAM sequence matching, on the built-in simulated drive.
 #
-# LPD-Light uses the shipped weights (weights: auto; see seqlpd/assets/weights/manifest.json
-# and docs/learned.md: a reduced CPU training recipe on simulated worlds, not the paper's).
-# They were trained on ground-free submaps, so raw scans have their ground plane removed
-# first (remove_ground), and each scan is resampled to the training size (num_points
-# defaults to the checkpoint's). Matcher and search settings are those of configs/demo.yaml.
+# weights: auto takes the shipped LPD-Light weights (seqlpd/assets/weights/manifest.json)
+# when there are any. At present none are shipped: the CPU training runs were not better than
+# an untrained network on held-out worlds (docs/learned.md), so this config runs, with a
+# warning, an UNTRAINED LPD-Light (max F1 0.097 on this drive; use configs/demo.yaml for a
+# working pipeline). Training submaps are ground-free, so raw scans have their ground plane
+# removed first (remove_ground); num_points defaults to the checkpoint's training size.
+# Matcher and search settings are those of configs/demo.yaml.
 name: seqlpd_lpd_light
 dataset:
   type: sim

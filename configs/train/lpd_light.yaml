@@ -5,10 +5,12 @@ architecture: lpd_light
 model: {output_dim: 256}
 data:
   source: sim
+  route: demo          # revisits in both directions; procedural walks may never revisit
+  frames: 0
   train_seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
-  val_seeds: [1000, 1001]
+  val_seeds: [202]     # 300-302 stay unseen for benchmarks/table1.py
   runs: 2
-  frames: 300
+  stride: 5.0
   num_points: 4096
 loss: {kind: quadruplet, margin1: 0.5, margin2: 0.2, positive: closest}
 positives: 2
