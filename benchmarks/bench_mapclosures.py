@@ -145,14 +145,12 @@ def scan_pairs(mc: dict[str, Any], radius: float) -> np.ndarray:
 
 def run_seqlpd(ds: Any, n: int, descriptor: str, verifier: str) -> dict[str, Any]:
     """SeqLPD's LoopDetector fed frame by frame (the configuration of bench_online.py)."""
-    cfg: dict[str, Any] = {"name": f"online_{descriptor}", "descriptor": {"type": descriptor},
-                           "clusterer": {"type": "kmeans_elbow",
-                                         "params": {"k_min": 2, "k_max": 40}},
-                           "matcher": {"type": "seqslam", "params": {
-                               "ds": 10, "contrast_window": 10, "exclude_recent": 50}},
-                           "search": {"mode": "coarse_to_fine", "top_clusters": 3}}
-    det = LoopDetector.from_config(cfg, verifier=verifier, recluster="background",
-                                   min_cluster_frames=100, recluster_every=200)
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from bench_online import online_config
+
+    det = LoopDetector.from_config(online_config(descriptor), verifier=verifier,
+                                   recluster="background", min_cluster_frames=100,
+                                   recluster_every=200)
     ms = np.empty(n)
     for i in range(n):
         f = ds[i]

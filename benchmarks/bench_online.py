@@ -69,19 +69,26 @@ class Clock:
         return ms
 
 
+def online_config(descriptor: str) -> dict[str, Any]:
+    """The demo pipeline (configs/demo.yaml: its matcher, clusterer and search settings) with
+    ``descriptor`` swapped in; M2DP keeps the demo's ``sign_rule: skew``."""
+    from seqlpd.config.loader import load_config
+
+    cfg = load_config("demo.yaml")[1]
+    cfg["name"] = f"online_{descriptor}"
+    if descriptor != cfg["descriptor"]["type"]:
+        cfg["descriptor"] = {"type": descriptor}
+    return cfg
+
+
 def run(descriptor: str, dataset: Any, frames: int, verifier: str, radius: float
         ) -> dict[str, Any]:
     """Feed ``frames`` frames; return timing, precision/recall and pose errors."""
     from seqlpd.data.groundtruth import loop_ground_truth
 
-    cfg: dict[str, Any] = {"name": f"online_{descriptor}", "descriptor": {"type": descriptor},
-                           "clusterer": {"type": "kmeans_elbow",
-                                         "params": {"k_min": 2, "k_max": 40}},
-                           "matcher": {"type": "seqslam", "params": {
-                               "ds": 10, "contrast_window": 10, "exclude_recent": 50}},
-                           "search": {"mode": "coarse_to_fine", "top_clusters": 3}}
-    det = LoopDetector.from_config(cfg, verifier=verifier, recluster="background",
-                                   min_cluster_frames=100, recluster_every=200)
+    det = LoopDetector.from_config(online_config(descriptor), verifier=verifier,
+                                   recluster="background", min_cluster_frames=100,
+                                   recluster_every=200)
     describe = Clock(det.descriptor.describe)
     det.descriptor.describe = describe  # type: ignore[method-assign]
     verify = None
