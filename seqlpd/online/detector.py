@@ -27,6 +27,7 @@ from seqlpd.core.descriptor import DescriptorExtractor
 from seqlpd.core.matcher import Matcher
 from seqlpd.core.verifier import Verifier
 from seqlpd.errors import InputError
+from seqlpd.export.common import check_pose
 from seqlpd.online.clusters import IncrementalClusters
 from seqlpd.online.params import DetectorStats, OnlineClosure, OnlineParams
 from seqlpd.online.state import MapState, component_block
@@ -212,14 +213,7 @@ class LoopDetector:
             raise InputError(f"timestamp {ts} goes backwards (previous frame: {self._last_ts}); "
                              f"frames must arrive in time order")
         if pose is not None:
-            pose = np.asarray(pose, dtype=np.float64)
-            if pose.shape == (3, 4):
-                pose = np.vstack([pose, [0.0, 0.0, 0.0, 1.0]])
-            if pose.shape != (4, 4):
-                raise InputError(f"pose has shape {pose.shape}; expected 4x4 (or 3x4)")
-            if not np.isfinite(pose).all():
-                raise InputError(f"pose of frame {self.stats.frames} holds NaN or inf: "
-                                 f"{pose.tolist()}")
+            pose = check_pose(pose, what=f"pose of frame {self.stats.frames}")
         return ts, pose
 
     def _next_frame(self, ts: float | None, n_bad: int) -> int:
