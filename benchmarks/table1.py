@@ -62,6 +62,41 @@ def recalls(places: PlaceSet, desc: np.ndarray) -> dict[str, float]:
             "queries": single.n_evaluated, "windows": seq.n_evaluated}
 
 
+def headings(places: PlaceSet) -> np.ndarray:
+    """Driving direction at each place, from its neighbours in the same world and run."""
+    out = np.zeros(len(places))
+    for w in np.unique(places.world):
+        for idx in places.runs_of(int(w)):
+            if idx.size < 2:
+                continue
+            d = np.gradient(places.positions[idx], axis=0)
+            out[idx] = np.arctan2(d[:, 1], d[:, 0])
+    return out
+
+
+def by_direction(places: PlaceSet, desc: np.ndarray) -> dict[str, float]:
+    """Single-frame Recall@1 split by whether the query drives the way its nearest database
+    place was driven (within 90 degrees) or the other way."""
+    from scipy.spatial import cKDTree
+
+    heading = headings(places)
+    hits: dict[str, list[bool]] = {"same": [], "reverse": []}
+    for q_run, db_run in ((0, 1), (1, 0)):
+        queries = np.flatnonzero(places.run == q_run)
+        db = np.flatnonzero(places.run == db_run)
+        tree = cKDTree(places.positions[db])
+        dist, near = tree.query(places.positions[queries])
+        for q, d, n in zip(queries, dist, near, strict=True):
+            if d > 25.0:
+                continue
+            turn = abs(np.angle(np.exp(1j * (heading[q] - heading[db[n]]))))
+            top = db[np.argmin(((desc[db] - desc[q]) ** 2).sum(axis=1))]
+            ok = np.linalg.norm(places.positions[top] - places.positions[q]) <= 25.0
+            hits["same" if turn < np.pi / 2 else "reverse"].append(bool(ok))
+    return {f"recall@1_{k}": 100.0 * float(np.mean(v)) if v else float("nan")
+            for k, v in hits.items()} | {f"queries_{k}": len(v) for k, v in hits.items()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[300, 301, 302])
@@ -82,7 +117,9 @@ def main() -> None:
     print(f"held-out worlds {args.seeds} (demo route), {len(places)} submaps of 4096 points "
           f"every {args.stride:g} m; database sizes per run {n_db} -> Recall@1% uses "
           f"{[max(round(n / 100), 1) for n in n_db]} candidates")
-    rows: list[tuple[str, str, dict[str, Any]]] = [("M2DP", "m2dp", {})]
+    rows: list[tuple[str, str, dict[str, Any]]] = [
+        ("M2DP (MATLAB sign rule)", "m2dp", {"sign_rule": "matlab"}),
+        ("M2DP (skew sign rule)", "m2dp", {"sign_rule": "skew"})]
     for label, name, weights in (("PointNetVLAD", "pointnetvlad", args.pointnetvlad),
                                  ("LPD-Light", "lpd_light", args.lpd_light)):
         rows.append((f"{label} (untrained)", name, {"weights": None, "num_points": 512}))
@@ -99,13 +136,20 @@ def main() -> None:
         except Exception as exc:  # a missing checkpoint should not hide the other rows
             print(f"{label}: skipped ({type(exc).__name__}: {exc})")
             continue
-        results[label] = {**recalls(places, desc), "ms_per_cloud": ms}
+        results[label] = {**recalls(places, desc), **by_direction(places, desc),
+                          "ms_per_cloud": ms}
     print()
     print("| method | Recall@1 | Recall@1% | with sequence matching: Recall@1 | Recall@1% |")
     print("|---|---|---|---|---|")
     for label, r in results.items():
         print(f"| {label} | {r['recall@1']:.1f} | {r['recall@1%']:.1f} | "
               f"{r['seq_recall@1']:.1f} | {r['seq_recall@1%']:.1f} |")
+    print("\nsingle-frame Recall@1 by revisit direction (heading of the query vs its nearest "
+          "database place)")
+    print("| method | same direction | reverse |")
+    print("|---|---|---|")
+    for label, r in results.items():
+        print(f"| {label} | {r['recall@1_same']:.1f} | {r['recall@1_reverse']:.1f} |")
     first = next(iter(results.values()), None)
     if first is not None:
         print(f"\n{first['queries']} single-frame queries and {first['windows']} 5-query "

@@ -11,9 +11,9 @@ torch = pytest.importorskip("torch")
 
 from seqlpd.data.groundtruth import training_tuples  # noqa: E402
 from seqlpd.errors import ConfigError  # noqa: E402
-from seqlpd.training.config import parse_train_config  # noqa: E402
+from seqlpd.training.config import AugmentConfig, parse_train_config  # noqa: E402
 from seqlpd.training.losses import lazy_quadruplet_loss, lazy_triplet_loss  # noqa: E402
-from seqlpd.training.trainer import learning_rate, train  # noqa: E402
+from seqlpd.training.trainer import augment, learning_rate, train  # noqa: E402
 from seqlpd.training.tuples import TupleSampler  # noqa: E402
 
 TINY = {"architecture": "lpd_light", "model": {"output_dim": 16, "clusters": 4},
@@ -90,6 +90,29 @@ def test_training_beats_untrained(tmp_path: Path) -> None:
     losses = [h["loss"] for h in res.history]
     assert losses[-1] < losses[0]
     assert res.history[-1]["recall@1"] > res.untrained["recall@1"]
+
+
+def test_augment_turns_xyz_about_z_and_keeps_features() -> None:
+    x = torch.randn(4, 50, 7)
+    assert augment(x, AugmentConfig()) is x
+    torch.manual_seed(3)
+    y = augment(x, AugmentConfig(yaw=180.0))
+    torch.testing.assert_close(y[..., 2:], x[..., 2:])            # z and features untouched
+    torch.testing.assert_close(y[..., :2].norm(dim=-1), x[..., :2].norm(dim=-1))
+    assert not torch.allclose(y[..., :2], x[..., :2])
+    # One rigid turn per cloud: pairwise distances inside each cloud are kept.
+    exact = "donot_use_mm_for_euclid_dist"
+    torch.testing.assert_close(torch.cdist(y[..., :3], y[..., :3], compute_mode=exact),
+                               torch.cdist(x[..., :3], x[..., :3], compute_mode=exact),
+                               atol=1e-4, rtol=1e-4)
+    torch.manual_seed(3)
+    torch.testing.assert_close(augment(x, AugmentConfig(yaw=180.0)), y)   # seeded: repeats
+    small = augment(x, AugmentConfig(yaw=5.0))
+    cos = (small[..., :2] * x[..., :2]).sum(-1) / x[..., :2].norm(dim=-1) ** 2
+    assert bool((cos > np.cos(np.radians(5.0)) - 1e-4).all())
+    jittered = augment(x, AugmentConfig(jitter=0.01))
+    assert 0 < float((jittered[..., :3] - x[..., :3]).abs().max()) < 0.1
+    torch.testing.assert_close(jittered[..., 3:], x[..., 3:])
 
 
 def test_time_limit_stops_after_the_epoch(tmp_path: Path) -> None:

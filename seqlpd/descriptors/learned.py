@@ -105,9 +105,13 @@ class LearnedDescriptor(DescriptorExtractor):
     @classmethod
     def info(cls) -> dict[str, Any]:
         """Extra fields for ``seqlpd plugins --json``: the parameter count."""
+        import torch
+
         from seqlpd.nn.checkpoint import build_model, count_parameters
 
-        return {"parameters": count_parameters(build_model(cls.architecture))}
+        with torch.device("meta"):   # shapes only: no memory, no initialisation
+            model = build_model(cls.architecture)
+        return {"parameters": count_parameters(model)}
 
     @cached_property
     def model(self) -> nn.Module:

@@ -70,7 +70,7 @@ def local_features(points: np.ndarray, *, k: int = 20,
         if k < 3:
             raise InputError(f"k must be at least 3 (got {k})")
         dist, idx = tree.query(pts, k=k, workers=workers)
-        stats = _fixed_stats(pts, idx, dist)
+        stats = _fixed_stats(pts, idx, dist, full=bool(_EIGEN_FEATURES & set(features)))
     out = _features_from_stats(stats, features)
     return normalise_features(out) if normalise else out.astype(np.float32)
 
@@ -114,36 +114,48 @@ def _neighbour_coords(pts: np.ndarray, idx: np.ndarray) -> np.ndarray:
     layout makes every reduction run over contiguous memory.
     """
     t = np.ascontiguousarray(pts.T)
-    return t[:, idx] - t[:, :, None]
+    rel = np.take(t, idx, axis=1)   # np.take beats fancy indexing here by about a third
+    rel -= t[:, :, None]
+    return rel
 
 
-def _cov6(rel: np.ndarray, stop: np.ndarray | None = None) -> np.ndarray:
-    """Covariances ``(xx xy xz yy yz zz)`` from ``(3, N, k)`` coordinates.
+def _cov6(rel: np.ndarray, stop: np.ndarray | None = None,
+          pairs: tuple[tuple[int, int], ...] = _PAIRS) -> np.ndarray:
+    """Covariances (``pairs`` of axes; by default xx xy xz yy yz zz) from ``(3, N, k)``
+    coordinates.
 
-    Without ``stop`` it uses all k neighbours and returns ``(N, 6)``; with ``stop`` (candidate
-    neighbourhood sizes, ascending) it returns ``(N, len(stop), 6)`` from running sums.
+    Without ``stop`` it uses all k neighbours and returns ``(N, len(pairs))``; with ``stop``
+    (candidate neighbourhood sizes, ascending) it returns ``(N, len(stop), 6)`` from running
+    sums.
     """
     if stop is None:
         k = rel.shape[2]
         s1 = rel.sum(axis=2)                                       # (3, N)
-        s2 = np.stack([(rel[i] * rel[j]).sum(axis=1) for i, j in _PAIRS])  # (6, N)
+        s2 = np.stack([np.einsum("nk,nk->n", rel[i], rel[j]) for i, j in pairs])
         kk: np.ndarray | float = float(k)
     else:
         starts = np.concatenate([[0], stop[:-1]])
         s1 = np.cumsum(np.add.reduceat(rel, starts, axis=2), axis=2)          # (3, N, K)
         s2 = np.stack([np.cumsum(np.add.reduceat(rel[i] * rel[j], starts, axis=1), axis=1)
-                       for i, j in _PAIRS])                                    # (6, N, K)
+                       for i, j in pairs])                                     # (6, N, K)
         kk = stop.astype(np.float64)[None, :]
-    cov = np.stack([(s2[c] - s1[i] * s1[j] / kk) / (kk - 1) for c, (i, j) in enumerate(_PAIRS)],
+    cov = np.stack([(s2[c] - s1[i] * s1[j] / kk) / (kk - 1) for c, (i, j) in enumerate(pairs)],
                    axis=-1)
     return cov
 
 
-def _fixed_stats(pts: np.ndarray, idx: np.ndarray, dist: np.ndarray) -> dict[str, np.ndarray]:
+def _fixed_stats(pts: np.ndarray, idx: np.ndarray, dist: np.ndarray,
+                 full: bool = True) -> dict[str, np.ndarray]:
+    """Statistics of fixed-size neighbourhoods; ``full=False`` skips the xz, yz and zz
+    covariances that only the 3D eigen features need (LPD-Light's four do not)."""
     k = idx.shape[1]
     rel = _neighbour_coords(pts, idx)
     z = rel[2]
-    return {"cov6": _cov6(rel), "dz": z.max(axis=1) - z.min(axis=1), "vz": z.var(axis=1),
+    cov = _cov6(rel) if full else _cov6(rel, pairs=((0, 0), (0, 1), (1, 1)))
+    # Population variance of z from the same running sums as the covariance.
+    mz = z.sum(axis=1) / k
+    vz = np.maximum(np.einsum("nk,nk->n", z, z) / k - mz * mz, 0.0)
+    return {"cov6" if full else "cov_xy": cov, "dz": z.max(axis=1) - z.min(axis=1), "vz": vz,
             "r": dist[:, -1], "k": np.full(len(pts), k, dtype=np.float64)}
 
 
@@ -188,11 +200,13 @@ def _sym3_eigvals(c: np.ndarray) -> np.ndarray:
 
 
 def _features_from_stats(stats: dict[str, np.ndarray], names: Sequence[str]) -> np.ndarray:
-    c6 = stats["cov6"]
+    c6 = stats.get("cov6")
+    # The x-y block: xx, xy, yy.
+    cxy = c6[:, [0, 1, 3]] if c6 is not None else stats["cov_xy"]
     out: dict[str, np.ndarray] = {"dz": stats["dz"], "vz": stats["vz"]}
     with np.errstate(invalid="ignore", divide="ignore"):
         if {"s2d", "l2d"} & set(names):
-            a, b, c = c6[:, 0], c6[:, 1], c6[:, 3]
+            a, b, c = cxy[:, 0], cxy[:, 1], cxy[:, 2]
             half_tr = 0.5 * (a + c)
             disc = np.sqrt(0.25 * (a - c) ** 2 + b * b)
             mu1, mu2 = half_tr + disc, np.maximum(half_tr - disc, 0.0)
@@ -200,6 +214,7 @@ def _features_from_stats(stats: dict[str, np.ndarray], names: Sequence[str]) -> 
         if "density" in names:
             out["density"] = stats["k"] / (4.0 / 3.0 * np.pi * stats["r"] ** 3)
         if _EIGEN_FEATURES & set(names):
+            assert c6 is not None, "eigen features need the full covariance"
             cov = c6[:, [0, 1, 2, 1, 3, 4, 2, 4, 5]].reshape(-1, 3, 3)
             w, v = np.linalg.eigh(cov)              # ascending; v[:, :, j] is eigenvector j
             lam = np.clip(w[:, ::-1], 0.0, None)    # lambda1 >= lambda2 >= lambda3

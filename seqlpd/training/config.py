@@ -52,6 +52,16 @@ class OptimConfig(_Strict):
     min_lr: float = 1e-5
 
 
+class AugmentConfig(_Strict):
+    """Random changes to each training cloud at every step (xyz only; the local features
+    LPD-Light appends are invariant to yaw and are left as computed)."""
+
+    yaw: float = Field(0.0, ge=0.0, le=180.0, description="rotate about z by a uniform angle "
+                       "in [-yaw, yaw] degrees (180: any heading, for reverse revisits)")
+    jitter: float = Field(0.0, ge=0.0, description="std of Gaussian noise added to xyz, in "
+                          "the normalised submap's units")
+
+
 class TrainConfig(_Strict):
     """Everything one training run needs."""
 
@@ -60,6 +70,7 @@ class TrainConfig(_Strict):
     data: DataConfig = Field(default_factory=DataConfig)
     loss: LossConfig = Field(default_factory=LossConfig)
     optim: OptimConfig = Field(default_factory=OptimConfig)
+    augment: AugmentConfig = Field(default_factory=AugmentConfig)
     positives: int = Field(2, ge=1)
     negatives: int = Field(18, ge=1)
     hard_negatives: int = Field(0, ge=0, description="of the negatives, mined from cached "

@@ -99,7 +99,7 @@ def main() -> None:
     res = t["results"]
     held = {"seeds": t["seeds"], "protocol": t.get("protocol", ""),
             "trained": res[args.label], "untrained": res[f"{args.label} (untrained)"],
-            "m2dp": res.get("M2DP")}
+            "m2dp": {k: v for k, v in res.items() if k.startswith("M2DP")}}
     entry = ship_weights(args.checkpoint, args.name, held, args.recipe)
     logger.info("%s sha256 %s", entry["file"], entry["sha256"])
 

@@ -19,7 +19,7 @@ from seqlpd.descriptors.learned import with_features
 from seqlpd.errors import ConfigError, DataError
 from seqlpd.eval.place_recognition import evaluate_recall, sets_from_positions
 from seqlpd.nn.checkpoint import build_model, load_checkpoint, save_checkpoint
-from seqlpd.training.config import DataConfig, TrainConfig
+from seqlpd.training.config import AugmentConfig, DataConfig, TrainConfig
 from seqlpd.training.data import PlaceSet, sim_places, toy_places
 from seqlpd.training.losses import lazy_quadruplet_loss, lazy_triplet_loss
 from seqlpd.training.tuples import TupleSampler
@@ -172,6 +172,26 @@ def train(cfg: TrainConfig, *, resume: bool = False,
     return result
 
 
+def augment(x: torch.Tensor, aug: AugmentConfig) -> torch.Tensor:
+    """``x`` ``(B, N, C)`` with each cloud's xyz turned about z and jittered as configured.
+
+    Randomness comes from torch's generator, so a seeded run repeats exactly.
+    """
+    if aug.yaw <= 0.0 and aug.jitter <= 0.0:
+        return x
+    xyz = x[..., :3]
+    if aug.yaw > 0.0:
+        a = (torch.rand(x.shape[0], device=x.device) * 2.0 - 1.0) * np.radians(aug.yaw)
+        c, s = torch.cos(a), torch.sin(a)
+        xy = xyz[..., :2]
+        rot = torch.stack([c[:, None] * xy[..., 0] - s[:, None] * xy[..., 1],
+                           s[:, None] * xy[..., 0] + c[:, None] * xy[..., 1]], dim=-1)
+        xyz = torch.cat([rot, xyz[..., 2:3]], dim=-1)
+    if aug.jitter > 0.0:
+        xyz = xyz + torch.randn_like(xyz) * aug.jitter
+    return torch.cat([xyz, x[..., 3:]], dim=-1)
+
+
 def _run_epoch(cfg: TrainConfig, model: nn.Module, opt: torch.optim.Optimizer,
                sampler: TupleSampler, inputs: np.ndarray, device: torch.device, steps: int,
                epoch: int) -> list[float]:
@@ -185,7 +205,7 @@ def _run_epoch(cfg: TrainConfig, model: nn.Module, opt: torch.optim.Optimizer,
               for j in range(cfg.queries_per_step)]
         tup = [sampler.sample(int(q)) for q in qs]
         idx = np.concatenate([np.r_[t.query, t.positives, t.negatives, t.other] for t in tup])
-        x = torch.from_numpy(inputs[idx]).to(device)
+        x = augment(torch.from_numpy(inputs[idx]).to(device), cfg.augment)
         d = model(x).view(len(tup), 1 + cfg.positives + cfg.negatives + 1, -1)
         q, pos = d[:, 0], d[:, 1:1 + cfg.positives]
         neg, other = d[:, 1 + cfg.positives:-1], d[:, -1]
