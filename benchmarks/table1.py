@@ -15,7 +15,9 @@ Learned models resample the submaps to their checkpoint's training size themselv
     python benchmarks/table1.py [--seeds 300 301 302] [--lpd-light PATH] [--pointnetvlad PATH]
 
 Without checkpoint paths the shipped weights are used (``weights: auto``); untrained rows are
-always printed for comparison.
+always printed for comparison, with the trained checkpoint's input pipeline (its point count
+and whether clouds are turned to a canonical heading), so that the rows differ by training
+alone. A second table splits single-frame Recall@1 by revisit direction.
 """
 
 from __future__ import annotations
@@ -60,6 +62,24 @@ def recalls(places: PlaceSet, desc: np.ndarray) -> dict[str, float]:
     return {"recall@1": single.recall_at_1, "recall@1%": single.recall_1pct,
             "seq_recall@1": seq.recall_at_1, "seq_recall@1%": seq.recall_1pct,
             "queries": single.n_evaluated, "windows": seq.n_evaluated}
+
+
+def trained_data_config(name: str, weights: str) -> dict[str, Any]:
+    """The ``data`` block a checkpoint (a path, or ``auto`` for the shipped one) was trained
+    with; empty when there is none."""
+    from seqlpd.descriptors.learned import resolve_weights
+    from seqlpd.nn.checkpoint import load_checkpoint
+
+    if weights == "auto":
+        if name not in shipped_weights():
+            return {}
+        weights = name
+    try:
+        ck = load_checkpoint(resolve_weights(weights, name), architecture=name)
+    except Exception as exc:  # the row itself reports the broken checkpoint
+        print(f"{name}: cannot read {weights} ({type(exc).__name__}: {exc})")
+        return {}
+    return dict(ck.config.get("data", {}))
 
 
 def headings(places: PlaceSet) -> np.ndarray:
@@ -122,7 +142,12 @@ def main() -> None:
         ("M2DP (skew sign rule)", "m2dp", {"sign_rule": "skew"})]
     for label, name, weights in (("PointNetVLAD", "pointnetvlad", args.pointnetvlad),
                                  ("LPD-Light", "lpd_light", args.lpd_light)):
-        rows.append((f"{label} (untrained)", name, {"weights": None, "num_points": 512}))
+        # The untrained network gets the trained one's input pipeline, so that the two rows
+        # differ by training alone.
+        data = trained_data_config(name, weights)
+        rows.append((f"{label} (untrained)", name,
+                     {"weights": None, "num_points": int(data.get("num_points", 512)),
+                      "canonical_yaw": bool(data.get("canonical_yaw", False))}))
         if weights == "auto" and name not in shipped_weights():
             print(f"{label}: no shipped weights and no --{name.replace('_', '-')} PATH; "
                   f"trained row skipped")
@@ -137,7 +162,7 @@ def main() -> None:
             print(f"{label}: skipped ({type(exc).__name__}: {exc})")
             continue
         results[label] = {**recalls(places, desc), **by_direction(places, desc),
-                          "ms_per_cloud": ms}
+                          "ms_per_cloud": ms, "params": params}
     print()
     print("| method | Recall@1 | Recall@1% | with sequence matching: Recall@1 | Recall@1% |")
     print("|---|---|---|---|---|")

@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 
 from seqlpd.core.dataset import Dataset
-from seqlpd.data.submaps import cut_scan, downsample_to, pointnetvlad_submaps, remove_ground
+from seqlpd.data.submaps import (
+    canonical_yaw,
+    cut_scan,
+    downsample_to,
+    pointnetvlad_submaps,
+    remove_ground,
+)
 from seqlpd.types import Frame
 
 
@@ -19,6 +25,33 @@ def test_cut_scan_is_deterministic_and_exact() -> None:
     np.testing.assert_array_equal(a, b)
     assert a.shape == (4096, 4) and len(np.unique(a, axis=0)) == 4096
     assert not np.array_equal(a, cut_scan(pts, 4096, seed=4))
+
+
+@pytest.mark.parametrize("yaw", [0.3, np.pi / 2, np.pi, -2.5])
+def test_canonical_yaw_undoes_any_heading_and_never_mirrors(yaw: float) -> None:
+    rng = np.random.default_rng(2)
+    pts = rng.normal(size=(400, 3)) * [6.0, 2.0, 1.0] + [3.0, -1.0, 0.0]
+    pts[:, 0] += np.abs(rng.normal(size=400)) * 4.0
+    c, s = np.cos(yaw), np.sin(yaw)
+    turned = pts @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]).T
+
+    def centred(x: np.ndarray) -> np.ndarray:
+        return x - x.mean(axis=0)
+
+    a, b = canonical_yaw(pts), canonical_yaw(turned)
+    np.testing.assert_allclose(centred(a), centred(b), atol=1e-9)
+    np.testing.assert_allclose(a.mean(axis=0), pts.mean(axis=0), atol=1e-9)  # turned in place
+    np.testing.assert_array_equal(a[:, 2], pts[:, 2])
+    xy = centred(a)[:, :2]
+    cov = xy.T @ xy
+    assert abs(cov[0, 1]) < 1e-6 * cov[0, 0] and cov[0, 0] > cov[1, 1]   # major axis is x
+    assert np.sum(xy[:, 0] ** 3) > 0
+    # A rotation keeps the handedness: the signed area of any triangle is unchanged.
+    def area(x: np.ndarray) -> float:
+        u, v = x[1, :2] - x[0, :2], x[2, :2] - x[0, :2]
+        return float(u[0] * v[1] - u[1] * v[0])
+
+    assert area(a[:3]) == pytest.approx(area(pts[:3]))
 
 
 def test_cut_scan_with_too_few_points_says_so(caplog: pytest.LogCaptureFixture) -> None:

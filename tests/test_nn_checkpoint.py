@@ -124,6 +124,27 @@ def test_descriptor_takes_the_training_size_from_the_checkpoint(tmp_path: Path) 
     assert low_share(g.prepare(cloud)) < 0.15 < 0.5 < low_share(d.prepare(cloud))
 
 
+def test_descriptor_takes_the_canonical_heading_from_the_checkpoint(tmp_path: Path) -> None:
+    m = build_model("pointnetvlad", **SMALL).eval()
+    plain = save_checkpoint(tmp_path / "a.pt", m, "pointnetvlad", SMALL,
+                            config={"data": {"num_points": 64}})
+    turned = save_checkpoint(tmp_path / "b.pt", m, "pointnetvlad", SMALL,
+                             config={"data": {"num_points": 64, "canonical_yaw": True}})
+    rng = np.random.default_rng(1)
+    cloud = rng.normal(size=(64, 3)) * [4.0, 1.5, 1.0]
+    cloud[:, 0] += np.abs(rng.normal(size=64)) * 2.0          # skewed along its main axis
+    reverse = cloud * [-1.0, -1.0, 1.0]                        # the same place, driven back
+    a = build("descriptor", "pointnetvlad", weights=str(plain), output_dim=16, device="cpu")
+    b = build("descriptor", "pointnetvlad", weights=str(turned), output_dim=16, device="cpu")
+    np.testing.assert_allclose(b.prepare(cloud), b.prepare(reverse), atol=1e-5)
+    assert not np.allclose(a.prepare(cloud), a.prepare(reverse), atol=1e-3)
+    np.testing.assert_allclose(b.describe([cloud, reverse])[0], b.describe([reverse])[0],
+                               atol=1e-5)
+    off = build("descriptor", "pointnetvlad", weights=str(turned), output_dim=16,
+                canonical_yaw=False)
+    assert not np.allclose(off.prepare(cloud), off.prepare(reverse), atol=1e-3)
+
+
 def test_shipped_weights_match_their_manifest() -> None:
     import hashlib
 

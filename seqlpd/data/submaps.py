@@ -131,6 +131,27 @@ def normalise(points: np.ndarray, mean_radius: float = 0.5) -> np.ndarray:
     return np.clip(out, -1.0, 1.0).astype(np.float32)
 
 
+def canonical_yaw(points: np.ndarray) -> np.ndarray:
+    """Turn a cloud about z (around its centroid) so that its main horizontal axis is x.
+
+    The axis comes from the PCA of the x-y coordinates; its sign makes the third moment of
+    the points along it positive, so the result depends on the cloud's shape alone and not
+    on the heading it was recorded at (a road driven the other way gives the same cloud).
+    The second axis follows from the first, so the turn is a rotation, never a mirror. A
+    cloud with no third moment along its main axis keeps that axis' eigenvector sign.
+    """
+    pts = np.array(points, dtype=np.float64, copy=True)
+    centre = pts[:, :2].mean(axis=0)
+    xy = pts[:, :2] - centre
+    _, vec = np.linalg.eigh(xy.T @ xy)
+    major = vec[:, 1]
+    if float(np.sum((xy @ major) ** 3)) < 0.0:
+        major = -major
+    axes = np.array([[major[0], -major[1]], [major[1], major[0]]])   # columns: major, left
+    pts[:, :2] = xy @ axes + centre
+    return pts
+
+
 @dataclass(frozen=True)
 class Submap:
     """A PointNetVLAD-style submap, in the orientation of its centre frame's pose."""

@@ -81,6 +81,10 @@ class LearnedParams(Params):
     remove_ground: bool = Field(False, description="remove each cloud's ground plane "
                                 "(RANSAC) first, as the training submaps were; for raw scans, "
                                 "not for submaps that are already ground-free")
+    canonical_yaw: bool | None = Field(
+        None, description="turn each cloud to its canonical heading (PCA of x-y, signed by "
+        "skewness) before the network; default: as the checkpoint was trained (its config's "
+        "data.canonical_yaw), else false")
     threads: int | None = Field(None, ge=1, description="torch CPU threads (default: all)")
     seed: int = 0
 
@@ -96,6 +100,7 @@ class LearnedDescriptor(DescriptorExtractor):
 
     min_points: ClassVar[int] = 21
     _points: int
+    _canonical: bool
 
     @property
     def dim(self) -> int:
@@ -128,7 +133,7 @@ class LearnedDescriptor(DescriptorExtractor):
             if weights is None:
                 logger.warning("%s: no shipped weights; using an UNTRAINED network (seed %d). "
                                "Pass weights: PATH for a trained one", self.name, p.seed)
-        trained_points = None
+        trained_points, trained_canonical = None, False
         if weights is None:
             torch.manual_seed(p.seed)
             model = build_model(self.architecture, output_dim=p.output_dim)
@@ -137,8 +142,10 @@ class LearnedDescriptor(DescriptorExtractor):
                                  architecture=self.architecture, output_dim=p.output_dim)
             model = ck.model()
             trained_points = ck.config.get("data", {}).get("num_points")
+            trained_canonical = bool(ck.config.get("data", {}).get("canonical_yaw", False))
         # The network sees the density it was trained at unless the user says otherwise.
         self._points = int(p.num_points or trained_points or DEFAULT_POINTS)
+        self._canonical = trained_canonical if p.canonical_yaw is None else p.canonical_yaw
         return model.to(self.device).eval()
 
     @property
@@ -160,7 +167,7 @@ class LearnedDescriptor(DescriptorExtractor):
 
     def prepare(self, cloud: np.ndarray, index: int = 0) -> np.ndarray:
         """One cloud as the network's ``(num_points, 3 + F)`` float32 input."""
-        from seqlpd.data.submaps import downsample_to, normalise, remove_ground
+        from seqlpd.data.submaps import canonical_yaw, downsample_to, normalise, remove_ground
 
         p = self.params
         pts = np.asarray(cloud, dtype=np.float64)[:, :3]
@@ -172,6 +179,8 @@ class LearnedDescriptor(DescriptorExtractor):
                 raise InputError(f"{self.name}: cloud {index} has {pts.shape[0]} points, the "
                                  f"network takes {n}; set resample: true or cut it first")
             pts = downsample_to(pts, n, seed=p.seed + index)
+        if self._canonical:
+            pts = canonical_yaw(pts)
         if p.normalise:
             pts = normalise(pts)
         return with_features(pts, self.features)

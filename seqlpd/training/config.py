@@ -30,6 +30,9 @@ class DataConfig(_Strict):
                                                  "'demo' loops back in both directions")
     stride: float = Field(10.0, gt=0, description="sim: metres between submaps")
     num_points: int = Field(4096, ge=32)
+    canonical_yaw: bool = Field(False, description="turn every cloud to its canonical "
+                                "heading (seqlpd.data.submaps.canonical_yaw) before the "
+                                "network; a descriptor loading the checkpoint does the same")
     positive_radius: float = 10.0
     negative_radius: float = 50.0
 

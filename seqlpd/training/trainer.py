@@ -15,6 +15,7 @@ import torch
 from torch import nn
 
 from seqlpd.data.groundtruth import training_tuples
+from seqlpd.data.submaps import canonical_yaw, normalise
 from seqlpd.descriptors.learned import with_features
 from seqlpd.errors import ConfigError, DataError
 from seqlpd.eval.place_recognition import evaluate_recall, sets_from_positions
@@ -64,9 +65,16 @@ def load_places(d: DataConfig, seeds: list[int]) -> PlaceSet:
                       route=d.route, stride=d.stride)
 
 
-def network_inputs(places: PlaceSet, architecture: str) -> np.ndarray:
-    """``(M, N, 3 + F)`` float32 inputs (local features computed once per cloud)."""
-    return np.stack([with_features(c, FEATURES[architecture]) for c in places.clouds])
+def network_inputs(places: PlaceSet, architecture: str, canonical: bool = False) -> np.ndarray:
+    """``(M, N, 3 + F)`` float32 inputs (local features computed once per cloud).
+
+    With ``canonical`` each (already normalised) cloud is turned to its canonical heading
+    and normalised again, as a descriptor loading the checkpoint turns, then normalises.
+    """
+    def turn(c: np.ndarray) -> np.ndarray:
+        return normalise(canonical_yaw(c)) if canonical else c
+
+    return np.stack([with_features(turn(c), FEATURES[architecture]) for c in places.clouds])
 
 
 @torch.no_grad()
@@ -115,11 +123,11 @@ def train(cfg: TrainConfig, *, resume: bool = False,
 
     t0 = time.perf_counter()
     train_set = load_places(cfg.data, cfg.data.train_seeds)
-    train_in = network_inputs(train_set, cfg.architecture)
+    train_in = network_inputs(train_set, cfg.architecture, cfg.data.canonical_yaw)
     val_set = val_in = None
     if cfg.validate_every:
         val_set = load_places(cfg.data, cfg.data.val_seeds)
-        val_in = network_inputs(val_set, cfg.architecture)
+        val_in = network_inputs(val_set, cfg.architecture, cfg.data.canonical_yaw)
     logger.info("data: %d training and %d validation places in %.1f s", len(train_set),
                 0 if val_set is None else len(val_set), time.perf_counter() - t0)
     tuples = training_tuples(train_set.positions, cfg.data.positive_radius,
