@@ -123,6 +123,10 @@ def main() -> None:
     ap.add_argument("--stride", type=float, default=5.0)
     ap.add_argument("--lpd-light", default="auto", help="checkpoint path or 'auto'")
     ap.add_argument("--pointnetvlad", default="auto", help="checkpoint path or 'auto'")
+    ap.add_argument("--also", nargs=3, action="append", default=[],
+                    metavar=("LABEL", "NAME", "PATH"),
+                    help="one more trained row (and its untrained twin), e.g. a variant "
+                    "recipe: --also 'LPD-Light (random headings)' lpd_light runs/x/best.pt")
     ap.add_argument("--json", type=Path, default=None, help="also write the figures here")
     args = ap.parse_args()
     logging.basicConfig(level=logging.WARNING)
@@ -141,7 +145,8 @@ def main() -> None:
         ("M2DP (MATLAB sign rule)", "m2dp", {"sign_rule": "matlab"}),
         ("M2DP (skew sign rule)", "m2dp", {"sign_rule": "skew"})]
     for label, name, weights in (("PointNetVLAD", "pointnetvlad", args.pointnetvlad),
-                                 ("LPD-Light", "lpd_light", args.lpd_light)):
+                                 ("LPD-Light", "lpd_light", args.lpd_light),
+                                 *(tuple(a) for a in args.also)):
         # The untrained network gets the trained one's input pipeline, so that the two rows
         # differ by training alone.
         data = trained_data_config(name, weights)
@@ -153,7 +158,7 @@ def main() -> None:
                   f"trained row skipped")
             continue
         rows.append((label, name, {"weights": weights}))
-    results: dict[str, dict[str, float]] = {}
+    results: dict[str, dict[str, Any]] = {}
     for label, name, params in rows:
         try:
             desc, ms = describe(name, {**params, **({"remove_ground": False}
