@@ -77,8 +77,8 @@ def test_tiny_run_checkpoints_and_resumes(tmp_path: Path) -> None:
     assert res2.untrained == res.untrained
 
 
-@pytest.mark.slow
 def test_training_beats_untrained(tmp_path: Path) -> None:
+    # About 10 s here: procedural toy worlds (the trainer's "toy" source), a reduced NetVLAD.
     cfg = parse_train_config({
         "architecture": "lpd_light", "model": {"output_dim": 32, "clusters": 8},
         "data": {"train_seeds": [0, 1, 2], "val_seeds": [100, 101], "places": 20,
