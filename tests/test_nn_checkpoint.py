@@ -163,4 +163,4 @@ def test_shipped_weights_match_their_manifest() -> None:
         held = entry["metrics"]["held_out"]
         # Only shipped because it beats the untrained network on unseen worlds.
         assert held["trained"]["recall@1"] >= held["untrained"]["recall@1"] + 5.0
-        assert "not the paper's" in entry["recipe"]
+        assert "not the paper's" in entry["recipe"].lower()

@@ -21,6 +21,7 @@ from pydantic import Field
 
 from seqlpd.core.component import Params
 from seqlpd.core.descriptor import DescriptorExtractor
+from seqlpd.descriptors.threads import single_threaded_blas
 from seqlpd.errors import DataError, InputError
 
 if TYPE_CHECKING:
@@ -193,7 +194,10 @@ class LearnedDescriptor(DescriptorExtractor):
         out = []
         with torch.inference_mode():
             for s in range(0, len(clouds), bs):
-                x = np.stack([self.prepare(c, s + i) for i, c in enumerate(clouds[s:s + bs])])
+                # NumPy's BLAS pool would fight torch's threads (seqlpd.descriptors.threads).
+                with single_threaded_blas():
+                    x = np.stack([self.prepare(c, s + i)
+                                  for i, c in enumerate(clouds[s:s + bs])])
                 out.append(model(torch.from_numpy(x).to(self.device)).float().cpu().numpy())
         return np.concatenate(out)
 

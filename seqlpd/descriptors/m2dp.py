@@ -41,15 +41,14 @@ thread meanwhile (see :func:`single_threaded_blas`).
 
 from __future__ import annotations
 
-import functools
-from contextlib import AbstractContextManager, nullcontext
-from typing import Any, ClassVar, Literal, cast
+from typing import ClassVar, Literal, cast
 
 import numpy as np
 from pydantic import Field
 
 from seqlpd.core.component import Params as ComponentParams
 from seqlpd.core.descriptor import DescriptorExtractor
+from seqlpd.descriptors.threads import single_threaded_blas
 from seqlpd.errors import InputError
 
 SignRule = Literal["matlab", "skew"]
@@ -62,22 +61,6 @@ _AMBIGUOUS = 1e-3
 _SMALL_RHO = 5e-3
 _PENDING = 1 << 16  # float64 re-binning waits for this many pairs
 _SKEW_RTOL = 1e-9  # a third moment below this fraction of sum(|x|^3) counts as zero
-
-
-@functools.cache
-def _blas_controller() -> Any:
-    try:
-        from threadpoolctl import ThreadpoolController  # ships with scikit-learn
-    except ImportError:
-        return None
-    return ThreadpoolController()
-
-
-def single_threaded_blas() -> AbstractContextManager[Any]:
-    """Limit BLAS to one thread: the tiny products here only pay for multi-threading, and on a
-    loaded machine a spinning BLAS thread pool made M2DP several times slower."""
-    controller = _blas_controller()
-    return nullcontext() if controller is None else controller.limit(limits=1, user_api="blas")
 
 
 def plane_axes(p: int, q: int) -> tuple[np.ndarray, np.ndarray]:
