@@ -151,10 +151,16 @@ def main() -> None:
     args = ap.parse_args()
     import torch
 
+    from seqlpd.descriptors.learned import shipped_weights
+
+    weights = ("the shipped lpd_light weights (trained on seeds "
+               f"{shipped_weights()['lpd_light']['data_seeds']['train']}, which include this "
+               f"drive's seed 7)" if "lpd_light" in shipped_weights() else
+               "UNTRAINED (random) weights, none being shipped: its time is real, its closures "
+               "are not meaningful")
     print(f"machine: {os.cpu_count()} CPUs (shared with other jobs: medians), torch threads "
           f"{torch.get_num_threads()}, load average {os.getloadavg()}. LPD-Light runs with "
-          f"untrained (random) weights unless a checkpoint is configured: its time is real, "
-          f"its closures are not meaningful")
+          f"{weights}")
     ds = build("dataset", "sim", route="demo", seed=7)
     n = len(ds) if args.frames == 0 else min(args.frames, len(ds))
     rows = []

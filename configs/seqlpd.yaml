@@ -1,12 +1,13 @@
 # The paper's pipeline (SeqLPD): LPD-Light descriptors, K-means++ with the elbow method,
 # coarse-to-fine search and SeqSLAM sequence matching, on the built-in simulated drive.
 #
-# weights: auto takes the shipped LPD-Light weights (seqlpd/assets/weights/manifest.json)
-# when there are any. At present none are shipped: the CPU training runs were not better than
-# an untrained network on held-out worlds (docs/learned.md), so this config runs, with a
-# warning, an UNTRAINED LPD-Light (max F1 0.097 on this drive; use configs/demo.yaml for a
-# working pipeline). Training submaps are ground-free, so raw scans have their ground plane
-# removed first (remove_ground); num_points defaults to the checkpoint's training size.
+# weights: auto takes the shipped LPD-Light (seqlpd/assets/weights/manifest.json): a REDUCED
+# CPU RECIPE, not the paper's (docs/learned.md), trained on 512-point ground-free submaps
+# turned to a canonical heading; the descriptor reads the point count and the heading rule
+# from the checkpoint. Raw scans have their ground plane removed first (remove_ground), as
+# the training submaps were. On this drive (seed 7, one of its training worlds) it gives max
+# F1 0.675, on the held-out world 300 0.661, below M2DP's 0.848 there (configs/demo.yaml):
+# the model was trained on 20 m submaps, not single scans, so demo.yaml stays the default.
 # Matcher and search settings are those of configs/demo.yaml.
 name: seqlpd_lpd_light
 dataset:
