@@ -13,7 +13,7 @@ from seqlpd.data.groundtruth import training_tuples  # noqa: E402
 from seqlpd.errors import ConfigError  # noqa: E402
 from seqlpd.training.config import AugmentConfig, parse_train_config  # noqa: E402
 from seqlpd.training.losses import lazy_quadruplet_loss, lazy_triplet_loss  # noqa: E402
-from seqlpd.training.trainer import augment, learning_rate, train  # noqa: E402
+from seqlpd.training.trainer import augment, learning_rate, train, train_mode  # noqa: E402
 from seqlpd.training.tuples import TupleSampler  # noqa: E402
 
 TINY = {"architecture": "lpd_light", "model": {"output_dim": 16, "clusters": 4},
@@ -113,6 +113,32 @@ def test_augment_turns_xyz_about_z_and_keeps_features() -> None:
     jittered = augment(x, AugmentConfig(jitter=0.01))
     assert 0 < float((jittered[..., :3] - x[..., :3]).abs().max()) < 0.1
     torch.testing.assert_close(jittered[..., 3:], x[..., 3:])
+
+
+def test_freeze_bn_keeps_running_statistics_while_weights_learn(tmp_path: Path) -> None:
+    from seqlpd.nn.checkpoint import build_model
+
+    model = build_model("pointnetvlad", output_dim=16, clusters=4)
+    train_mode(model, freeze_bn=True)
+    bns = [m for m in model.modules() if isinstance(m, torch.nn.modules.batchnorm._BatchNorm)]
+    assert bns and not any(m.training for m in bns) and model.training
+    before = {k: v.clone() for k, v in model.state_dict().items() if "running" in k}
+    weights = {n: p.detach().clone() for n, p in model.named_parameters()}
+    opt = torch.optim.Adam(model.parameters(), lr=1e-2)
+    model(torch.randn(4, 64, 3)).sum().backward()
+    opt.step()
+    for k, v in model.state_dict().items():
+        if k in before:
+            torch.testing.assert_close(v, before[k])
+    changed = [n for n, p in model.named_parameters() if not torch.equal(p, weights[n])]
+    # The main layers learn (the T-Nets' inner layers get no gradient at their identity start).
+    assert "mlp1.0.weight" in changed and len(changed) >= 20
+    train_mode(model, freeze_bn=False)
+    assert all(m.training for m in bns)
+    # The option travels through the config and a tiny run completes with it.
+    cfg = parse_train_config({**TINY, "architecture": "pointnetvlad", "freeze_bn": True,
+                              "out": str(tmp_path), "validate_every": 0})
+    assert cfg.freeze_bn and train(cfg).history[0]["steps"] == 2
 
 
 def test_time_limit_stops_after_the_epoch(tmp_path: Path) -> None:

@@ -79,6 +79,9 @@ class TrainConfig(_Strict):
     hard_negatives: int = Field(0, ge=0, description="of the negatives, mined from cached "
                                 "embeddings refreshed every epoch")
     queries_per_step: int = Field(1, ge=1)
+    freeze_bn: bool = Field(False, description="keep every BatchNorm layer on its running "
+                            "statistics while training (only its scale and shift learn): "
+                            "for small tuples, whose batch statistics are noisy")
     epochs: int = Field(20, ge=1)
     steps_per_epoch: int | None = Field(None, ge=1, description="default: every query once")
     time_limit_s: float | None = Field(None, gt=0, description="stop after the epoch in "

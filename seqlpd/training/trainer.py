@@ -148,7 +148,7 @@ def train(cfg: TrainConfig, *, resume: bool = False,
             g["lr"] = lr
         if cfg.hard_negatives:
             sampler.set_embeddings(embed(model, train_in, device))
-        model.train()
+        train_mode(model, cfg.freeze_bn)
         losses = _run_epoch(cfg, model, opt, sampler, train_in, device, steps, epoch)
         row: dict[str, float] = {"epoch": epoch, "lr": lr, "loss": float(np.mean(losses)),
                                  "steps": steps,
@@ -178,6 +178,16 @@ def train(cfg: TrainConfig, *, resume: bool = False,
                                                   "stopped_early": result.stopped_early},
                                                  indent=2))
     return result
+
+
+def train_mode(model: nn.Module, freeze_bn: bool) -> None:
+    """Training mode; with ``freeze_bn`` the BatchNorm layers stay on their running
+    statistics (their affine parameters still learn)."""
+    model.train()
+    if freeze_bn:
+        for m in model.modules():
+            if isinstance(m, nn.modules.batchnorm._BatchNorm):
+                m.eval()
 
 
 def augment(x: torch.Tensor, aug: AugmentConfig) -> torch.Tensor:
