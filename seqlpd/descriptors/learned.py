@@ -172,14 +172,19 @@ class LearnedDescriptor(DescriptorExtractor):
 
         p = self.params
         pts = np.asarray(cloud, dtype=np.float64)[:, :3]
-        if p.remove_ground:
-            pts = remove_ground(pts, "ransac", seed=p.seed + index)
         n = self.input_points
+        if p.remove_ground or pts.shape[0] != n:
+            # RANSAC and the random fill draw points by index: put them in a canonical order
+            # first, and seed every cloud alike, so that the input depends on the cloud alone,
+            # not on its point order or its place in a batch.
+            pts = pts[np.lexsort(pts.T[::-1])]
+        if p.remove_ground:
+            pts = remove_ground(pts, "ransac", seed=p.seed)
         if pts.shape[0] != n:
             if not p.resample:
                 raise InputError(f"{self.name}: cloud {index} has {pts.shape[0]} points, the "
                                  f"network takes {n}; set resample: true or cut it first")
-            pts = downsample_to(pts, n, seed=p.seed + index)
+            pts = downsample_to(pts, n, seed=p.seed)
         if self._canonical:
             pts = canonical_yaw(pts)
         if p.normalise:
