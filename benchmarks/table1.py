@@ -127,6 +127,8 @@ def main() -> None:
                     metavar=("LABEL", "NAME", "PATH"),
                     help="one more trained row (and its untrained twin), e.g. a variant "
                     "recipe: --also 'LPD-Light (random headings)' lpd_light runs/x/best.pt")
+    ap.add_argument("--resample-seeds", type=int, nargs="+", default=[0, 1, 2],
+                    help="seeds of the learned models' resampling; figures are their mean")
     ap.add_argument("--json", type=Path, default=None, help="also write the figures here")
     args = ap.parse_args()
     logging.basicConfig(level=logging.WARNING)
@@ -160,19 +162,31 @@ def main() -> None:
         rows.append((label, name, {"weights": weights}))
     results: dict[str, dict[str, Any]] = {}
     for label, name, params in rows:
+        # Learned models resample each submap with a random fill: average over fill seeds,
+        # which move single figures by several points.
+        seeds = args.resample_seeds if name != "m2dp" else [0]
+        per_seed = []
         try:
-            desc, ms = describe(name, {**params, **({"remove_ground": False}
-                                                    if name != "m2dp" else {})}, places)
+            for seed in seeds:
+                extra = {"remove_ground": False, "seed": seed} if name != "m2dp" else {}
+                desc, ms = describe(name, {**params, **extra}, places)
+                per_seed.append({**recalls(places, desc), **by_direction(places, desc),
+                                 "ms_per_cloud": ms})
         except Exception as exc:  # a missing checkpoint should not hide the other rows
             print(f"{label}: skipped ({type(exc).__name__}: {exc})")
             continue
-        results[label] = {**recalls(places, desc), **by_direction(places, desc),
-                          "ms_per_cloud": ms, "params": params}
+        mean = {k: float(np.mean([r[k] for r in per_seed])) for k in per_seed[0]}
+        spread = {k: float(np.ptp([r[k] for r in per_seed])) for k in ("recall@1", "recall@1%")}
+        results[label] = {**mean, "spread": spread, "per_seed": per_seed,
+                          "resample_seeds": seeds, "params": params}
     print()
+    print(f"learned rows: mean over resampling seeds {args.resample_seeds} (Recall@1 range in "
+          f"brackets)")
     print("| method | Recall@1 | Recall@1% | with sequence matching: Recall@1 | Recall@1% |")
     print("|---|---|---|---|---|")
     for label, r in results.items():
-        print(f"| {label} | {r['recall@1']:.1f} | {r['recall@1%']:.1f} | "
+        rng = f" ({r['spread']['recall@1']:.1f})" if len(r["resample_seeds"]) > 1 else ""
+        print(f"| {label} | {r['recall@1']:.1f}{rng} | {r['recall@1%']:.1f} | "
               f"{r['seq_recall@1']:.1f} | {r['seq_recall@1%']:.1f} |")
     print("\nsingle-frame Recall@1 by revisit direction (heading of the query vs its nearest "
           "database place)")
@@ -182,7 +196,7 @@ def main() -> None:
         print(f"| {label} | {r['recall@1_same']:.1f} | {r['recall@1_reverse']:.1f} |")
     first = next(iter(results.values()), None)
     if first is not None:
-        print(f"\n{first['queries']} single-frame queries and {first['windows']} 5-query "
+        print(f"\n{int(first['queries'])} single-frame queries and {int(first['windows'])} 5-query "
               f"windows, summed over the 2 ordered run pairs")
     if args.json:
         protocol = ("PointNetVLAD protocol (25 m, Recall@1 and @1%), demo route, 2 runs per "
