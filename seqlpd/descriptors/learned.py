@@ -168,7 +168,7 @@ class LearnedDescriptor(DescriptorExtractor):
 
     def prepare(self, cloud: np.ndarray, index: int = 0) -> np.ndarray:
         """One cloud as the network's ``(num_points, 3 + F)`` float32 input."""
-        from seqlpd.data.submaps import canonical_yaw, downsample_to, normalise, remove_ground
+        from seqlpd.data.submaps import downsample_to, remove_ground
 
         p = self.params
         pts = np.asarray(cloud, dtype=np.float64)[:, :3]
@@ -185,11 +185,8 @@ class LearnedDescriptor(DescriptorExtractor):
                 raise InputError(f"{self.name}: cloud {index} has {pts.shape[0]} points, the "
                                  f"network takes {n}; set resample: true or cut it first")
             pts = downsample_to(pts, n, seed=p.seed)
-        if self._canonical:
-            pts = canonical_yaw(pts)
-        if p.normalise:
-            pts = normalise(pts)
-        return with_features(pts, self.features)
+        return network_input(pts, self.features, canonical=self._canonical,
+                             normalise_cloud=p.normalise)
 
     def _describe(self, clouds: list[np.ndarray]) -> np.ndarray:
         import torch
@@ -205,6 +202,20 @@ class LearnedDescriptor(DescriptorExtractor):
                                   for i, c in enumerate(clouds[s:s + bs])])
                 out.append(model(torch.from_numpy(x).to(self.device)).float().cpu().numpy())
         return np.concatenate(out)
+
+
+def network_input(points: np.ndarray, features: tuple[str, ...], *, canonical: bool,
+                  normalise_cloud: bool = True) -> np.ndarray:
+    """One cloud, already at the network's point count, as its ``(N, 3 + F)`` input: turned
+    to its canonical heading if ``canonical``, normalised, local features appended.
+
+    Training (:func:`seqlpd.training.trainer.network_inputs`) and :meth:`prepare` both call
+    this, so a checkpoint sees at inference the input it was trained on.
+    """
+    from seqlpd.data.submaps import canonical_yaw, normalise
+
+    pts = canonical_yaw(points) if canonical else points
+    return with_features(normalise(pts) if normalise_cloud else pts, features)
 
 
 def with_features(points: np.ndarray, features: tuple[str, ...]) -> np.ndarray:

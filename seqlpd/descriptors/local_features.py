@@ -151,12 +151,17 @@ def _fixed_stats(pts: np.ndarray, idx: np.ndarray, dist: np.ndarray,
     k = idx.shape[1]
     rel = _neighbour_coords(pts, idx)
     z = rel[2]
-    cov = _cov6(rel) if full else _cov6(rel, pairs=((0, 0), (0, 1), (1, 1)))
     # Population variance of z from the same running sums as the covariance.
     mz = z.sum(axis=1) / k
     vz = np.maximum(np.einsum("nk,nk->n", z, z) / k - mz * mz, 0.0)
-    return {"cov6" if full else "cov_xy": cov, "dz": z.max(axis=1) - z.min(axis=1), "vz": vz,
-            "r": dist[:, -1], "k": np.full(len(pts), k, dtype=np.float64)}
+    out = {"dz": z.max(axis=1) - z.min(axis=1), "vz": vz, "r": dist[:, -1],
+           "k": np.full(len(pts), k, dtype=np.float64)}
+    if full:
+        out["cov6"] = _cov6(rel)
+        out["cov_xy"] = out["cov6"][:, [0, 1, 3]]
+    else:
+        out["cov_xy"] = _cov6(rel, pairs=((0, 0), (0, 1), (1, 1)))
+    return out
 
 
 def _adaptive_stats(pts: np.ndarray, idx: np.ndarray, dist: np.ndarray,
@@ -178,7 +183,8 @@ def _adaptive_stats(pts: np.ndarray, idx: np.ndarray, dist: np.ndarray,
     zmin = np.where(inside, z, np.inf).min(axis=1)
     mz = np.where(inside, z, 0.0).sum(axis=1) / k_sel
     vz = np.where(inside, (z - mz[:, None]) ** 2, 0.0).sum(axis=1) / k_sel
-    return {"cov6": cov6[rows, best], "dz": zmax - zmin, "vz": vz,
+    return {"cov6": cov6[rows, best], "cov_xy": cov6[rows, best][:, [0, 1, 3]],
+            "dz": zmax - zmin, "vz": vz,
             "r": dist[rows, k_sel - 1], "k": k_sel.astype(np.float64)}
 
 
@@ -200,9 +206,7 @@ def _sym3_eigvals(c: np.ndarray) -> np.ndarray:
 
 
 def _features_from_stats(stats: dict[str, np.ndarray], names: Sequence[str]) -> np.ndarray:
-    c6 = stats.get("cov6")
-    # The x-y block: xx, xy, yy.
-    cxy = c6[:, [0, 1, 3]] if c6 is not None else stats["cov_xy"]
+    cxy = stats["cov_xy"]   # the x-y block: xx, xy, yy
     out: dict[str, np.ndarray] = {"dz": stats["dz"], "vz": stats["vz"]}
     with np.errstate(invalid="ignore", divide="ignore"):
         if {"s2d", "l2d"} & set(names):
@@ -214,8 +218,7 @@ def _features_from_stats(stats: dict[str, np.ndarray], names: Sequence[str]) -> 
         if "density" in names:
             out["density"] = stats["k"] / (4.0 / 3.0 * np.pi * stats["r"] ** 3)
         if _EIGEN_FEATURES & set(names):
-            assert c6 is not None, "eigen features need the full covariance"
-            cov = c6[:, [0, 1, 2, 1, 3, 4, 2, 4, 5]].reshape(-1, 3, 3)
+            cov = stats["cov6"][:, [0, 1, 2, 1, 3, 4, 2, 4, 5]].reshape(-1, 3, 3)
             w, v = np.linalg.eigh(cov)              # ascending; v[:, :, j] is eigenvector j
             lam = np.clip(w[:, ::-1], 0.0, None)    # lambda1 >= lambda2 >= lambda3
             total = lam.sum(axis=1)

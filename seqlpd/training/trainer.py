@@ -15,8 +15,7 @@ import torch
 from torch import nn
 
 from seqlpd.data.groundtruth import training_tuples
-from seqlpd.data.submaps import canonical_yaw, normalise
-from seqlpd.descriptors.learned import with_features
+from seqlpd.descriptors.learned import network_input
 from seqlpd.errors import ConfigError, DataError
 from seqlpd.eval.place_recognition import evaluate_recall, sets_from_positions
 from seqlpd.nn.checkpoint import build_model, load_checkpoint, save_checkpoint
@@ -66,15 +65,10 @@ def load_places(d: DataConfig, seeds: list[int]) -> PlaceSet:
 
 
 def network_inputs(places: PlaceSet, architecture: str, canonical: bool = False) -> np.ndarray:
-    """``(M, N, 3 + F)`` float32 inputs (local features computed once per cloud).
-
-    With ``canonical`` each (already normalised) cloud is turned to its canonical heading
-    and normalised again, as a descriptor loading the checkpoint turns, then normalises.
-    """
-    def turn(c: np.ndarray) -> np.ndarray:
-        return normalise(canonical_yaw(c)) if canonical else c
-
-    return np.stack([with_features(turn(c), FEATURES[architecture]) for c in places.clouds])
+    """``(M, N, 3 + F)`` float32 inputs, built once per cloud exactly as a descriptor loading
+    the checkpoint builds them (:func:`seqlpd.descriptors.learned.network_input`)."""
+    return np.stack([network_input(c, FEATURES[architecture], canonical=canonical)
+                     for c in places.clouds])
 
 
 @torch.no_grad()
