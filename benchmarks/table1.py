@@ -7,9 +7,10 @@ The sequence rows use SeqLPD's own 5-consecutive-query variant
 them retrieve a true neighbour), not the SeqSLAM matcher.
 
 Data: the simulator's demo route (a block loop, driven again and then back the other way) in
-worlds whose seeds no training run used, cut into 4096-point PointNetVLAD submaps (20 m,
-every ``--stride`` m). Each drive is split in time into 2 runs; run r of every world is
-pooled into run r's database, so each query competes with all held-out worlds' places.
+worlds whose seeds no training run used, cut into 4096-point (``--submap-points``)
+PointNetVLAD submaps (20 m, every ``--stride`` m). Each drive is split in time into 2 runs;
+run r of every world is pooled into run r's database, so each query competes with all
+held-out worlds' places.
 Learned models resample the submaps to their checkpoint's training size themselves.
 
     python benchmarks/table1.py [--seeds 300 301 302] [--lpd-light PATH] [--pointnetvlad PATH]
@@ -121,6 +122,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[300, 301, 302])
     ap.add_argument("--stride", type=float, default=5.0)
+    ap.add_argument("--submap-points", type=int, default=4096,
+                    help="points per held-out submap as cut from the scans (the learned "
+                    "models resample them to their training size)")
     ap.add_argument("--lpd-light", default="auto", help="checkpoint path or 'auto'")
     ap.add_argument("--pointnetvlad", default="auto", help="checkpoint path or 'auto'")
     ap.add_argument("--also", nargs=3, action="append", default=[],
@@ -134,14 +138,15 @@ def main() -> None:
     logging.basicConfig(level=logging.WARNING)
     import torch
 
-    places = sim_places(args.seeds, runs=2, frames=0, num_points=4096, route="demo",
-                        stride=args.stride)
+    places = sim_places(args.seeds, runs=2, frames=0, num_points=args.submap_points,
+                        route="demo", stride=args.stride)
     n_db = [int((places.run == r).sum()) for r in (0, 1)]
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
           f"torch {torch.__version__} ({torch.get_num_threads()} threads), load average "
           f"{os.getloadavg()[0]:.1f}")
-    print(f"held-out worlds {args.seeds} (demo route), {len(places)} submaps of 4096 points "
-          f"every {args.stride:g} m; database sizes per run {n_db} -> Recall@1% uses "
+    print(f"held-out worlds {args.seeds} (demo route), {len(places)} submaps of "
+          f"{args.submap_points} points every {args.stride:g} m; database sizes per run {n_db} "
+          f"-> Recall@1% uses "
           f"{[max(round(n / 100), 1) for n in n_db]} candidates")
     rows: list[tuple[str, str, dict[str, Any]]] = [
         ("M2DP (MATLAB sign rule)", "m2dp", {"sign_rule": "matlab"}),
@@ -200,7 +205,8 @@ def main() -> None:
               f"windows, summed over the 2 ordered run pairs")
     if args.json:
         protocol = ("PointNetVLAD protocol (25 m, Recall@1 and @1%), demo route, 2 runs per "
-                    f"world pooled over worlds, 4096-point submaps every {args.stride:g} m; "
+                    f"world pooled over worlds, {args.submap_points}-point submaps every "
+                    f"{args.stride:g} m; "
                     "sequence: SeqLPD 5-query windows, >3 of 5 correct")
         args.json.write_text(json.dumps({"seeds": args.seeds, "stride": args.stride,
                                          "protocol": protocol, "results": results}, indent=2))

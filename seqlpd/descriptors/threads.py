@@ -1,10 +1,10 @@
 """Thread-pool control for descriptor code that mixes NumPy/SciPy with torch.
 
 On a 2-core machine a BLAS pool that spins after each small product competes with torch's
-OpenMP pool (and with itself on a loaded machine). Measured here: M2DP ran several times
-slower under load, and a learned descriptor's per-scan ``describe`` (RANSAC ground removal,
-resampling and local features in NumPy, then the network in torch) took 125 ms instead of
-35 ms until NumPy's BLAS was held to one thread.
+OpenMP pool (and with itself on a loaded machine): M2DP ran several times slower under load,
+and so did a learned descriptor's per-scan ``describe`` (RANSAC ground removal, resampling
+and local features in NumPy, then the network in torch) until NumPy's BLAS was held to one
+thread (docs/benchmarks.md, online step).
 """
 
 from __future__ import annotations
