@@ -63,26 +63,19 @@ def _path_params(params: dict[str, Any]) -> dict[str, Any]:
 
 def weights_identity(block: dict[str, Any]) -> dict[str, Any]:
     """What a descriptor's weights are: the sha256 of the checkpoint it loads, or the seed of
-    the untrained network it builds. ``trained`` says which."""
-    from seqlpd.plugins.registry import get_registry
+    the untrained network it builds (``trained`` says which); for a hand-crafted descriptor,
+    the sha256 of any file its parameters name."""
+    from seqlpd.assembly import build_block
+    from seqlpd.config.schema import ComponentBlock
 
-    cls = get_registry().get("descriptor", block["type"]).cls
-    arch = getattr(cls, "architecture", None)
+    descriptor = build_block("descriptor", ComponentBlock.model_validate(block))
+    identity = descriptor.checkpoint_identity()
+    if identity is not None:
+        return identity
     params = block.get("params", {})
-    if not arch:
-        files = {k: _file_sha256(Path(v).expanduser()) for k, v in sorted(params.items())
-                 if isinstance(v, str) and Path(v).expanduser().is_file()}
-        return {"trained": None, "files": files}
-    from seqlpd.descriptors.learned import resolve_weights, shipped_weights
-
-    defaults = cls.Params.model_fields
-    weights = params.get("weights", defaults["weights"].default)
-    if weights == "auto":
-        weights = arch if arch in shipped_weights() else None
-    if weights is None:
-        seed = params.get("seed", defaults["seed"].default)
-        return {"trained": False, "seed": seed}
-    return {"trained": True, "sha256": _file_sha256(resolve_weights(weights, arch))}
+    files = {k: _file_sha256(Path(v).expanduser()) for k, v in sorted(params.items())
+             if isinstance(v, str) and Path(v).expanduser().is_file()}
+    return {"trained": None, "files": files}
 
 
 def descriptor_key(dataset: dict[str, Any], descriptor: dict[str, Any]) -> str:

@@ -146,10 +146,10 @@ class DescribeActor:
 
     def __init__(self, dataset: dict[str, Any], descriptor: dict[str, Any]) -> None:
         from seqlpd.ablation.stages import open_dataset_block
-        from seqlpd.plugins.registry import build
+        from seqlpd.assembly import build_block
 
         self.dataset = open_dataset_block(dataset)
-        self.extractor = build("descriptor", descriptor["type"], **descriptor.get("params", {}))
+        self.extractor = build_block("descriptor", descriptor)
 
     def __call__(self, batch: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Descriptors of the frames whose indices are in ``batch['id']``."""

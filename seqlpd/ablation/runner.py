@@ -39,9 +39,12 @@ class SweepOutcome:
 
 def stage_keys(run: RunSpec) -> tuple[str, str | None]:
     """The cache keys of a run's descriptors and (when it clusters) clustering."""
+    from seqlpd.assembly import search_policy
+    from seqlpd.config.schema import PipelineConfig
+
     cfg = run.config
     dk = descriptor_key(cfg["dataset"], cfg["descriptor"])
-    clusters = cfg.get("clusterer") is not None and cfg["search"]["mode"] == "coarse_to_fine"
+    clusters = search_policy(PipelineConfig.model_validate(cfg)).coarse_to_fine
     return dk, (cluster_key(dk, cfg["clusterer"]) if clusters else None)
 
 

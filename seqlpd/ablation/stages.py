@@ -23,15 +23,15 @@ logger = logging.getLogger(__name__)
 
 def open_dataset_block(block: dict[str, Any]) -> Any:
     """Build the dataset a config block names."""
-    from seqlpd.plugins.registry import build
+    from seqlpd.assembly import build_block
 
-    return build("dataset", block["type"], **block.get("params", {}))
+    return build_block("dataset", block)
 
 
 def describe_job(cache_root: str, key: str, dataset: dict[str, Any],
                  descriptor: dict[str, Any], batch_size: int) -> dict[str, Any]:
     """Extract and cache the descriptors of a dataset (skipped if another worker did)."""
-    from seqlpd.plugins.registry import build
+    from seqlpd.assembly import build_block
 
     cache = StageCache(Path(cache_root))
     if cache.has("descriptors", key):
@@ -39,7 +39,7 @@ def describe_job(cache_root: str, key: str, dataset: dict[str, Any],
     t0 = time.perf_counter()
     ds = open_dataset_block(dataset)
     t_open = time.perf_counter() - t0
-    extractor = build("descriptor", descriptor["type"], **descriptor.get("params", {}))
+    extractor = build_block("descriptor", descriptor)
     n = len(ds)
     desc = np.empty((n, extractor.dim), np.float32)
     t1 = time.perf_counter()
@@ -71,7 +71,7 @@ def store_descriptors(cache: StageCache, key: str, ds: Any, desc: np.ndarray,
 def cluster_job(cache_root: str, key: str, desc_key: str, clusterer: dict[str, Any]
                 ) -> dict[str, Any]:
     """Cluster cached descriptors and cache the result."""
-    from seqlpd.plugins.registry import build
+    from seqlpd.assembly import build_block
 
     cache = StageCache(Path(cache_root))
     if cache.has("clusters", key):
@@ -81,7 +81,7 @@ def cluster_job(cache_root: str, key: str, desc_key: str, clusterer: dict[str, A
         raise RuntimeError(f"descriptors {desc_key[:12]} are not in the cache {cache_root}")
     desc = got[0]["descriptors"]
     t0 = time.perf_counter()
-    clusters = build("clusterer", clusterer["type"], **clusterer.get("params", {})).fit(desc)
+    clusters = build_block("clusterer", clusterer).fit(desc)
     seconds = time.perf_counter() - t0
     cache.put_clusters(key, clusters, {"seconds": seconds, "k": clusters.n_clusters,
                                        "descriptors": desc_key})
@@ -114,6 +114,7 @@ def run_job(cache_root: str, runs_dir: str, name: str, config: dict[str, Any],
 
 def _run(cache: StageCache, runs_dir: Path, name: str, config: dict[str, Any], desc_key: str,
          clus_key: str | None) -> dict[str, Any]:
+    from seqlpd.assembly import assemble
     from seqlpd.config.loader import resolve_config
     from seqlpd.pipeline import Pipeline
 
@@ -131,7 +132,7 @@ def _run(cache: StageCache, runs_dir: Path, name: str, config: dict[str, Any], d
         clusters, cmeta = cgot
     cfg = resolve_config(config)
     cfg.runtime.progress = False
-    pipe = Pipeline(cfg, config)
+    pipe = Pipeline(assemble(cfg, resolved=config))
     dataset = open_dataset_block(config["dataset"])
     res = pipe.run(dataset, out=runs_dir / name, descriptors=arrays["descriptors"],
                    clusters=clusters)

@@ -34,7 +34,7 @@ def ground_truth_inputs(data: Path, times: Path | None, params: dict[str, object
     t = read_times(times) if times else ds.timestamps
     if poses is not None:
         return poses, None, t
-    positions = getattr(ds, "positions", None)
+    positions = ds.positions
     if positions is None:
         raise DataError(f"{data}: the dataset has no poses or positions, so no ground truth")
     return np.asarray(positions), None, t

@@ -53,9 +53,9 @@ def run_cmd(
     if online:
         from seqlpd.online.stream import run_online
 
+        given = {} if threshold is None else {"threshold": threshold}
         with user_errors():
-            folder, m = run_online(config, data, out, verifier=verifier, threshold=threshold,
-                                   recluster="sync")
+            folder, m = run_online(config, data, out, verifier=verifier, **given)
         typer.echo(f"{m['n_closures']} closures over {m['n_frames']} frames, "
                    f"{m['ms_per_frame']['median']:.1f} ms/frame median; results in {folder}")
         return
@@ -94,9 +94,10 @@ def describe_cmd(
     """Write the descriptors of the given scans as a (B, D) array."""
     import yaml
 
+    from seqlpd.assembly import build_block
+    from seqlpd.config.schema import ComponentBlock
     from seqlpd.data.formats import read_points
     from seqlpd.errors import ConfigError
-    from seqlpd.plugins.registry import build
 
     with user_errors():
         params: dict[str, Any] = {}
@@ -105,7 +106,7 @@ def describe_cmd(
             if not sep or not key:
                 raise ConfigError(f"--set expects key=value, got {item!r}")
             params[key] = yaml.safe_load(value)
-        extractor = build("descriptor", descriptor, **params)
+        extractor = build_block("descriptor", ComponentBlock(type=descriptor, params=params))
         clouds = [read_points(f) for f in files]
         desc = extractor.describe(clouds)
         tmp = out.with_name(out.name + ".tmp.npy")

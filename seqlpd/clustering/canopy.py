@@ -31,12 +31,10 @@ class CanopyParams(Params):
         return self
 
 
-class Canopy(Clusterer):
+class Canopy(Clusterer[CanopyParams]):
     """Canopy clustering, the cheaper alternative to K-means++."""
 
     name = "canopy"
-    Params = CanopyParams
-    params: CanopyParams
 
     def _fit(self, descriptors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         p = self.params
@@ -62,7 +60,7 @@ class Canopy(Clusterer):
         np.add.at(means, labels, x)
         used = counts > 0
         means[used] /= counts[used, None]
-        self.info_: dict[str, object] = {"k": len(seeds), "t1": t1, "t2": t2,
+        self.info_ = {"k": len(seeds), "t1": t1, "t2": t2,
                                          "reason": f"{len(seeds)} canopies at T1={t1:.4g}, "
                                                    f"T2={t2:.4g}"}
         return labels, means.astype(np.float32)

@@ -15,6 +15,7 @@ from pydantic import Field, model_validator
 
 from seqlpd.core.clusterer import Clusterer
 from seqlpd.core.component import Params
+from seqlpd.types import ClusterResult
 
 logger = logging.getLogger(__name__)
 
@@ -65,12 +66,16 @@ def nearest_centre(x: np.ndarray, centres: np.ndarray, chunk: int = 65536) -> np
     return out
 
 
-class KMeansElbow(Clusterer):
+class KMeansElbow(Clusterer[KMeansElbowParams]):
     """K-means++ with K chosen by the elbow method and the SeqLPD distance cap D."""
 
     name = "kmeans_elbow"
-    Params = KMeansElbowParams
-    params: KMeansElbowParams
+
+    def distance_cap(self, descriptors: np.ndarray, result: ClusterResult) -> float:
+        """The configured cap D when set, else the largest member-to-centre distance."""
+        if self.params.max_distance is not None:
+            return float(self.params.max_distance)
+        return super().distance_cap(descriptors, result)
 
     def _kmeans(self, x: np.ndarray, k: int, seed: int) -> Any:
         from sklearn.cluster import KMeans, MiniBatchKMeans
@@ -109,7 +114,7 @@ class KMeansElbow(Clusterer):
         if p.max_distance is not None:
             labels, centres, splits = self._enforce_cap(descriptors, labels, centres)
         radius = np.linalg.norm(descriptors - centres[labels], axis=1)
-        self.info_: dict[str, object] = {
+        self.info_ = {
             "elbow_k": k, "k": int(centres.shape[0]), "splits_for_cap": splits,
             "k_candidates": ks.tolist(), "distortion": [float(d) for d in distortion],
             "max_member_distance": float(radius.max()),

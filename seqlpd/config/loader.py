@@ -7,6 +7,7 @@ list the available ones. A config never executes code: there are no import paths
 from __future__ import annotations
 
 import copy
+import os
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +25,7 @@ def builtin_config_dir() -> Path:
     return Path(__file__).resolve().parents[1] / "configs"
 
 
-def find_config(ref: str | Path, *, relative_to: Path | None = None) -> Path:
+def find_config(ref: str | os.PathLike[str], *, relative_to: Path | None = None) -> Path:
     """Resolve a config reference: a path, a path relative to a file, or a built-in name."""
     ref = Path(ref)
     tries = [ref] if ref.is_absolute() else [
@@ -105,8 +106,14 @@ def resolve_config(data: dict[str, Any], *, file: str | None = None) -> Pipeline
     return cfg
 
 
-def load_config(source: str | Path | dict[str, Any]) -> tuple[PipelineConfig, dict[str, Any]]:
-    """Load and validate a pipeline; return it and the resolved mapping (to save with results)."""
+def load_config(source: str | os.PathLike[str] | dict[str, Any] | PipelineConfig
+                ) -> tuple[PipelineConfig, dict[str, Any]]:
+    """Load and validate a pipeline; return it and the resolved mapping (to save with results).
+
+    ``source`` is a YAML path, a built-in config name, a mapping, or an already validated
+    :class:`PipelineConfig` (returned as it is)."""
+    if isinstance(source, PipelineConfig):
+        return source, source.model_dump(mode="json")
     if isinstance(source, dict):
         data, file = copy.deepcopy(source), None
         if "extends" in data:

@@ -6,7 +6,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from seqlpd.online.params import OnlineParams
+from seqlpd.core.component import Params
 
 
 class _Strict(BaseModel):
@@ -33,6 +33,30 @@ class EvaluationConfig(_Strict):
     radius: float = Field(4.0, gt=0, description="metres in the ground plane")
     min_gap_frames: int = Field(50, ge=0)
     min_gap_seconds: float | None = Field(None, ge=0)
+
+
+class OnlineParams(Params):
+    """Settings of the online ``LoopDetector`` (the config's ``online`` block, or keyword
+    arguments). The ``exclude_*`` settings are the recent-frame rule of both modes: an
+    offline run applies them too, so the two agree on which frames a query may match."""
+
+    threshold: float | None = Field(None, description="accept a match whose score reaches "
+                                    "this; None = every best match goes to the verifier")
+    exclude_recent: int | None = Field(None, ge=0, description="newest frames a query may not "
+                                       "match; None = the matcher's own exclude_recent")
+    exclude_seconds: float | None = Field(None, ge=0, description="also exclude frames newer "
+                                          "than this many seconds (needs timestamps)")
+    exclude_metres: float | None = Field(None, ge=0, description="also exclude frames fewer "
+                                         "than this many metres of travel back (needs poses)")
+    min_points: int = Field(100, ge=1, description="frames with fewer points are skipped")
+    top_clusters: int | None = Field(None, ge=1, description="clusters searched; None = the "
+                                     "config's search.top_clusters (3 from components)")
+    min_cluster_frames: int = Field(100, ge=2, description="first clustering at this map size")
+    recluster_every: int = Field(500, ge=1, description="full re-clustering every N new frames")
+    recluster: Literal["background", "sync", "manual"] = "background"
+    keep_points: int = Field(8192, ge=0, description="points kept per frame for verification "
+                             "(evenly strided); 0 keeps none")
+    verify_top: int = Field(1, ge=1, description="best candidates tried by the verifier")
 
 
 class RuntimeConfig(_Strict):

@@ -7,15 +7,22 @@ from typing import ClassVar
 
 import numpy as np
 
-from seqlpd.core.component import Component
+from seqlpd.core.component import Component, P
 from seqlpd.errors import InputError
 from seqlpd.types import ClusterResult
 
 
-class Clusterer(Component):
-    """Groups map descriptors so a query can be routed to one part of the map."""
+class Clusterer(Component[P]):
+    """Groups map descriptors so a query can be routed to one part of the map.
+
+    Implement :meth:`_fit`; it may record why it chose what it did in ``self.info_`` (a
+    plain dict: K, the elbow, the reason), which :meth:`fit` returns as ``ClusterResult.info``.
+    Optional capability: :meth:`distance_cap`, the cap D a new descriptor must lie within
+    to join a cluster online.
+    """
 
     kind: ClassVar[str] = "clusterer"
+    info_: dict[str, object]
 
     @abstractmethod
     def _fit(self, descriptors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -24,12 +31,19 @@ class Clusterer(Component):
     def fit(self, descriptors: np.ndarray) -> ClusterResult:
         """Cluster descriptors and pick each cluster's super keyframe."""
         x = check_descriptors(descriptors, who=self.name)
+        self.info_ = {}
         labels, centres = self._fit(x)
         labels = np.asarray(labels, dtype=np.int64)
         centres = np.asarray(centres, dtype=np.float32)
         labels, centres = drop_empty_clusters(labels, centres)
-        info = getattr(self, "info_", {})
-        return ClusterResult(labels, centres, super_keyframes(x, labels, centres), dict(info))
+        return ClusterResult(labels, centres, super_keyframes(x, labels, centres),
+                             dict(self.info_))
+
+    def distance_cap(self, descriptors: np.ndarray, result: ClusterResult) -> float:
+        """The cap D of ``result`` (a clustering of ``descriptors``): by default the largest
+        member-to-centre distance; a clusterer with a configured cap returns that."""
+        radius = np.linalg.norm(descriptors - result.centres[result.labels], axis=1)
+        return float(radius.max())
 
 
 def check_descriptors(x: np.ndarray, *, who: str, dim: int | None = None) -> np.ndarray:

@@ -8,14 +8,16 @@ from typing import ClassVar
 
 import numpy as np
 
-from seqlpd.core.component import Component
+from seqlpd.core.component import Component, P
 from seqlpd.types import Frame
 
 
-class Dataset(Component):
+class Dataset(Component[P]):
     """A sequence of LiDAR frames, with timestamps and poses where known.
 
-    ``poses`` are sensor-to-world 4x4 matrices in the LiDAR frame.
+    ``poses`` are sensor-to-world 4x4 matrices in the LiDAR frame. A dataset that knows
+    where each frame was but not its orientation (e.g. a PointNetVLAD run) overrides
+    ``positions`` instead; by default they are the poses' translations.
     """
 
     kind: ClassVar[str] = "dataset"
@@ -32,6 +34,12 @@ class Dataset(Component):
     def poses(self) -> np.ndarray | None:
         """``(N, 4, 4)`` LiDAR poses, or None when unknown."""
         return None
+
+    @property
+    def positions(self) -> np.ndarray | None:
+        """``(N, 3)`` or ``(N, 2)`` positions, or None when unknown."""
+        poses = self.poses
+        return None if poses is None else np.asarray(poses)[:, :3, 3]
 
     @property
     def timestamps(self) -> np.ndarray | None:

@@ -4,23 +4,35 @@ from __future__ import annotations
 
 from abc import abstractmethod
 from collections.abc import Sequence
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
-from seqlpd.core.component import Component
+from seqlpd.core.component import Component, P
 from seqlpd.errors import InputError
 
+#: The invariances a descriptor may claim; the conformance kit checks each claim.
+KNOWN_INVARIANCES = ("yaw", "point_order", "translation")
 
-class DescriptorExtractor(Component):
+
+class DescriptorExtractor(Component[P]):
     """Turns point clouds into global place descriptors.
 
     Implement :meth:`_describe` for a batch of already-validated clouds; callers use
-    :meth:`describe`, which checks inputs and outputs. ``dim`` is the descriptor length.
+    :meth:`describe`, which checks inputs and outputs (shape, and finite values: a
+    descriptor with NaN or inf is an error here, never stored). ``dim`` is the length.
+
+    Optional capabilities, each with a default that claims nothing:
+
+    * ``invariances``: transformations of the cloud that leave the descriptor unchanged
+      (names from :data:`KNOWN_INVARIANCES`);
+    * :meth:`relative_yaw`: the yaw between two described scans, as a verifier's seed;
+    * :meth:`checkpoint_identity`: what learned state the descriptor loads.
     """
 
     kind: ClassVar[str] = "descriptor"
     min_points: ClassVar[int] = 1
+    invariances: ClassVar[tuple[str, ...]] = ()
 
     @property
     @abstractmethod
@@ -38,11 +50,26 @@ class DescriptorExtractor(Component):
         if out.shape != (len(batch), self.dim):
             raise InputError(f"descriptor '{self.name}' returned shape {out.shape}, "
                              f"expected ({len(batch)}, {self.dim})")
+        if not np.isfinite(out).all():
+            rows = np.flatnonzero(~np.isfinite(out).all(axis=1))
+            raise InputError(f"descriptor '{self.name}' returned NaN or inf for cloud "
+                             f"{int(rows[0])} ({rows.size} of {len(batch)} in the batch); "
+                             f"check its weights and parameters")
         return out
 
     def describe_one(self, cloud: np.ndarray) -> np.ndarray:
         """Describe a single ``(N, C)`` cloud; returns ``(dim,)``."""
         return self.describe([cloud])[0]
+
+    def relative_yaw(self, query: np.ndarray, match: np.ndarray) -> float | None:
+        """Yaw in radians that turns the ``match`` scan onto the ``query`` scan, estimated
+        from their descriptors; ``None`` when the descriptor cannot tell (the default)."""
+        return None
+
+    def checkpoint_identity(self) -> dict[str, Any] | None:
+        """The learned state this descriptor loads (e.g. ``{"trained": True, "sha256":
+        ...}``), for caches and run records; ``None`` for a hand-crafted descriptor."""
+        return None
 
 
 def check_clouds(clouds: Sequence[np.ndarray] | np.ndarray, *, min_points: int,

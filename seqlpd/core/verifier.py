@@ -8,7 +8,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from seqlpd.core.component import Component
+from seqlpd.core.component import Component, P
 
 
 @dataclass(frozen=True)
@@ -20,7 +20,7 @@ class Verification:
     fitness: float
 
 
-class Verifier(Component):
+class Verifier(Component[P]):
     """Accepts or rejects a candidate by registration of the two scans."""
 
     kind: ClassVar[str] = "verifier"

@@ -37,7 +37,17 @@ def scan_files(folder: Path, extension: str | None = None) -> list[Path]:
     return next(iter(found.values()))
 
 
-class ScanFolder(Dataset):
+class ScanFolderParams(Params):
+    """Parameters of :class:`ScanFolder`."""
+
+    path: str
+    extension: str | None = None
+    """Only read files with this extension (e.g. ``pcd``); default: the only one present."""
+    poses: str | None = None
+    times: str | None = None
+
+
+class ScanFolder(Dataset[ScanFolderParams]):
     """Scans in one folder, sorted by name, each read by its extension.
 
     ``poses`` is a file of one LiDAR-frame pose per scan (12 or 16 numbers per line, already
@@ -46,16 +56,9 @@ class ScanFolder(Dataset):
 
     name: ClassVar[str] = "folder"
 
-    class Params(Params):
-        path: str
-        extension: str | None = None
-        """Only read files with this extension (e.g. ``pcd``); default: the only one present."""
-        poses: str | None = None
-        times: str | None = None
-
     def __init__(self, **params: object) -> None:
         super().__init__(**params)
-        p: ScanFolder.Params = self.params  # type: ignore[assignment]
+        p = self.params
         self.root = Path(p.path).expanduser()
         self.files = scan_files(self.root, p.extension)
         self._poses = None

@@ -27,7 +27,16 @@ def _kiss_datasets() -> Any:
                         f"(or pip install kiss-icp); import failed: {exc}") from exc
 
 
-class KissDataset(Dataset):
+class KissDatasetParams(Params):
+    """Parameters of :class:`KissDataset`."""
+
+    path: str
+    dataloader: str = "generic"
+    sequence: str | None = None
+    topic: str | None = None
+
+
+class KissDataset(Dataset[KissDatasetParams]):
     """Any dataloader of ``kiss_icp.datasets`` (``dataloader`` names it, e.g. ``rosbag``).
 
     Points are the loader's xyz (float32); poses come from its ``gt_poses`` when it has them
@@ -36,15 +45,9 @@ class KissDataset(Dataset):
 
     name: ClassVar[str] = "kiss"
 
-    class Params(Params):
-        path: str
-        dataloader: str = "generic"
-        sequence: str | None = None
-        topic: str | None = None
-
     def __init__(self, **params: object) -> None:
         super().__init__(**params)
-        p: KissDataset.Params = self.params  # type: ignore[assignment]
+        p = self.params
         mod = _kiss_datasets()
         names = list(mod.available_dataloaders())
         if p.dataloader not in names:
@@ -74,7 +77,7 @@ class KissDataset(Dataset):
         i = check_index(index, len(self))
         item = self.loader[i]
         pts = item[0] if isinstance(item, tuple) else item
-        source = f"{self.params.path} frame {i}"  # type: ignore[attr-defined]
+        source = f"{self.params.path} frame {i}"
         pts = finalize_points(np.asarray(pts)[:, :3], source)
         pose = None if self._poses is None else self._poses[i].copy()
         return Frame(index=i, points=pts, timestamp=None, pose=pose)

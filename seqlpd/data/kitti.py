@@ -24,7 +24,26 @@ from seqlpd.types import Frame
 logger = logging.getLogger(__name__)
 
 
-class KittiOdometry(Dataset):
+class KittiOdometryParams(Params):
+    """Parameters of :class:`KittiOdometry`."""
+
+    path: str
+    """The sequence folder (``.../sequences/00``) or the dataset root with ``sequence``."""
+    sequence: str | None = None
+    poses: str | None = None
+    """A KITTI camera poses file; overrides the one found beside the scans."""
+    calib: str | None = None
+    """A calib.txt to use instead of the one in the folder."""
+    published_tr: bool = False
+    """Use KITTI's published Tr for this sequence (folder name 00..10) when calib.txt
+    has no Tr line, as in copies that kept only P0..P3."""
+    partial: bool = False
+    """The scans are a subset of the sequence: match each scan to the poses and times line
+    given by its file number (``000123.bin`` -> line 124) instead of requiring one line
+    per scan."""
+
+
+class KittiOdometry(Dataset[KittiOdometryParams]):
     """A KITTI odometry sequence folder; camera poses are converted to the LiDAR frame.
 
     Poses come from the ``poses`` parameter, else ``poses.txt`` in the folder (SemanticKITTI
@@ -34,25 +53,9 @@ class KittiOdometry(Dataset):
 
     name: ClassVar[str] = "kitti"
 
-    class Params(Params):
-        path: str
-        """The sequence folder (``.../sequences/00``) or the dataset root with ``sequence``."""
-        sequence: str | None = None
-        poses: str | None = None
-        """A KITTI camera poses file; overrides the one found beside the scans."""
-        calib: str | None = None
-        """A calib.txt to use instead of the one in the folder."""
-        published_tr: bool = False
-        """Use KITTI's published Tr for this sequence (folder name 00..10) when calib.txt
-        has no Tr line, as in copies that kept only P0..P3."""
-        partial: bool = False
-        """The scans are a subset of the sequence: match each scan to the poses and times line
-        given by its file number (``000123.bin`` -> line 124) instead of requiring one line
-        per scan."""
-
     def __init__(self, **params: object) -> None:
         super().__init__(**params)
-        p: KittiOdometry.Params = self.params  # type: ignore[assignment]
+        p = self.params
         root = Path(p.path).expanduser()
         if p.sequence is not None:
             root = root / "sequences" / p.sequence
@@ -86,7 +89,7 @@ class KittiOdometry(Dataset):
 
     def _per_scan(self, path: Path, what: str, values: np.ndarray) -> np.ndarray:
         """Pick each scan's line, checking that there is one (or one per scan)."""
-        p: KittiOdometry.Params = self.params  # type: ignore[assignment]
+        p = self.params
         if not p.partial:
             if len(values) != len(self.files):
                 raise DataError(f"{path}: {len(values)} {what} but {len(self.files)} scans in "
@@ -99,7 +102,7 @@ class KittiOdometry(Dataset):
         return values[self.lines]
 
     def _read_tr(self, calib: Path) -> np.ndarray:
-        p: KittiOdometry.Params = self.params  # type: ignore[assignment]
+        p = self.params
         try:
             return read_calib_tr(calib)
         except DataError:

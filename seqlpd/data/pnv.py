@@ -100,20 +100,23 @@ def read_locations(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray
     return np.asarray(stamps, dtype=np.int64), np.asarray(pos, dtype=np.float64)
 
 
-class PointNetVLADRun(Dataset):
+class PointNetVLADRunParams(Params):
+    """Parameters of :class:`PointNetVLADRun`."""
+
+    path: str
+    locations: str | None = None
+    """Which ``pointcloud_locations_*.csv`` to use when the run has several."""
+    n_points: int = 4096
+
+
+class PointNetVLADRun(Dataset[PointNetVLADRunParams]):
     """One run of the PointNetVLAD benchmark (e.g. ``oxford/2014-05-19-13-20-57``)."""
 
     name: ClassVar[str] = "pnv_run"
 
-    class Params(Params):
-        path: str
-        locations: str | None = None
-        """Which ``pointcloud_locations_*.csv`` to use when the run has several."""
-        n_points: int = 4096
-
     def __init__(self, **params: object) -> None:
         super().__init__(**params)
-        p: PointNetVLADRun.Params = self.params  # type: ignore[assignment]
+        p = self.params
         self.root = Path(p.path).expanduser()
         csv_path = self._locations_file(p.locations)
         self.stamps, self.northing_easting = read_locations(csv_path)
@@ -141,7 +144,7 @@ class PointNetVLADRun(Dataset):
 
     def __getitem__(self, index: int) -> Frame:
         i = check_index(index, len(self))
-        pts = read_pnv_bin(self.files[i], self.params.n_points)  # type: ignore[attr-defined]
+        pts = read_pnv_bin(self.files[i], self.params.n_points)
         return Frame(index=i, points=pts, timestamp=float(self.stamps[i]) * 1e-6)
 
     @property

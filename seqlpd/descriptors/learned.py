@@ -90,14 +90,11 @@ class LearnedParams(Params):
     seed: int = 0
 
 
-class LearnedDescriptor(DescriptorExtractor):
+class LearnedDescriptor(DescriptorExtractor[LearnedParams]):
     """Shared machinery of the torch descriptors; subclasses fix the architecture."""
 
     architecture: ClassVar[str] = ""
     features: ClassVar[tuple[str, ...]] = ()
-
-    Params = LearnedParams
-    params: LearnedParams
 
     min_points: ClassVar[int] = 21
     _points: int
@@ -107,6 +104,16 @@ class LearnedDescriptor(DescriptorExtractor):
     def dim(self) -> int:
         """Descriptor length."""
         return int(self.params.output_dim)
+
+    def checkpoint_identity(self) -> dict[str, Any]:
+        """The sha256 of the checkpoint loaded, or the seed of the untrained network."""
+        weights = self.params.weights
+        if weights == "auto":
+            weights = self.architecture if self.architecture in shipped_weights() else None
+        if weights is None:
+            return {"trained": False, "seed": self.params.seed}
+        path = resolve_weights(weights, self.architecture)
+        return {"trained": True, "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
 
     @classmethod
     def info(cls) -> dict[str, Any]:

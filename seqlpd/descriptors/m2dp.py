@@ -41,7 +41,7 @@ thread meanwhile (see :func:`single_threaded_blas`).
 
 from __future__ import annotations
 
-from typing import ClassVar, Literal, cast
+from typing import ClassVar, Literal
 
 import numpy as np
 from pydantic import Field
@@ -281,37 +281,38 @@ def descriptor_from_signatures(signatures: np.ndarray) -> np.ndarray:
     return desc * np.where(sign == 0, 1.0, sign)
 
 
-class M2DP(DescriptorExtractor):
+class M2DPParams(ComponentParams):
+    """M2DP parameters; the defaults are the authors'."""
+
+    p: int = Field(4, ge=1, le=64, description="azimuths of plane normals in [-pi/2, pi/2]")
+    q: int = Field(16, ge=1, le=64, description="elevations of plane normals in [0, pi/2]")
+    # The float32 binning's fixed repair margins are verified exact up to 32 bins only;
+    # more angle or radius bins would need margins that scale with them. These bounds also
+    # keep p*q*t*l (at most 4M) well inside the 2**24 bin codes float32 counts exactly.
+    t: int = Field(16, ge=1, le=32, description="angle bins per plane")
+    l: int = Field(8, ge=1, le=32,  # noqa: E741
+                   description="radius bins; edges are squares of linspace(0, sqrt(max_rho))")
+    sign_rule: SignRule = Field(
+        "matlab", description="PCA axis signs: 'matlab' (the paper's code) or 'skew' "
+                              "(third-moment signs, rotation-invariant; beyond the paper)")
+
+
+class M2DP(DescriptorExtractor[M2DPParams]):
     """M2DP global descriptor with the authors' MATLAB conventions (192-d by default)."""
 
     name: ClassVar[str] = "m2dp"
     summary: ClassVar[str] = "M2DP multi-view 2D projection descriptor (He et al., IROS 2016)"
     min_points: ClassVar[int] = 4  # MATLAB's pca returns fewer than 3 axes below this
 
-    class Params(ComponentParams):
-        """M2DP parameters; the defaults are the authors'."""
-
-        p: int = Field(4, ge=1, le=64, description="azimuths of plane normals in [-pi/2, pi/2]")
-        q: int = Field(16, ge=1, le=64, description="elevations of plane normals in [0, pi/2]")
-        # The float32 binning's fixed repair margins are verified exact up to 32 bins only;
-        # more angle or radius bins would need margins that scale with them. These bounds also
-        # keep p*q*t*l (at most 4M) well inside the 2**24 bin codes float32 counts exactly.
-        t: int = Field(16, ge=1, le=32, description="angle bins per plane")
-        l: int = Field(8, ge=1, le=32,  # noqa: E741
-                       description="radius bins; edges are squares of linspace(0, sqrt(max_rho))")
-        sign_rule: SignRule = Field(
-            "matlab", description="PCA axis signs: 'matlab' (the paper's code) or 'skew' "
-                                  "(third-moment signs, rotation-invariant; beyond the paper)")
-
     @property
     def dim(self) -> int:
         """``p*q + t*l``: 192 with the defaults."""
-        prm = cast("M2DP.Params", self.params)
+        prm = self.params
         return prm.p * prm.q + prm.t * prm.l
 
     def signature(self, cloud: np.ndarray) -> np.ndarray:
         """The signature matrix ``A`` of one cloud, for inspection."""
-        prm = cast("M2DP.Params", self.params)
+        prm = self.params
         return signature_matrix(cloud, prm.p, prm.q, prm.t, prm.l, prm.sign_rule)
 
     def _describe(self, clouds: list[np.ndarray]) -> np.ndarray:

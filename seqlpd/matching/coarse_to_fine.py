@@ -10,6 +10,15 @@ import numpy as np
 from seqlpd.types import ClusterResult
 
 
+def route_clusters(keys: np.ndarray, query: np.ndarray, top_clusters: int) -> np.ndarray:
+    """The ``top_clusters`` clusters whose super keyframes (``keys``, ``(K, D)``) are nearest
+    a ``(D,)`` query, nearest first: the coarse step of every search, offline and online."""
+    d = np.einsum("ij,ij->i", keys - query, keys - query)
+    n = min(top_clusters, d.size)
+    top = np.argpartition(d, n - 1)[:n]
+    return top[np.argsort(d[top], kind="stable")]
+
+
 class CoarseToFineIndex:
     """Routes a query to the ``top_clusters`` clusters whose super keyframes are nearest.
 
@@ -41,10 +50,7 @@ class CoarseToFineIndex:
 
     def route(self, query: np.ndarray) -> np.ndarray:
         """Indices of the clusters to search for a ``(D,)`` query, nearest first."""
-        d = np.einsum("ij,ij->i", self.keys - query, self.keys - query)
-        n = min(self.top_clusters, d.size)
-        top = np.argpartition(d, n - 1)[:n]
-        return top[np.argsort(d[top])]
+        return route_clusters(self.keys, query, self.top_clusters)
 
     def candidates(self, query: np.ndarray) -> np.ndarray:
         """Database indices the fine step may consider, sorted ascending."""

@@ -26,11 +26,9 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from seqlpd.core.clusterer import check_descriptors
 from seqlpd.core.component import Params
 from seqlpd.core.matcher import Matcher
-from seqlpd.matching.common import allowed_limit, check_query, restrict
-from seqlpd.types import Candidate, MatchResult
+from seqlpd.types import Candidate
 
 
 class SeqSLAMParams(Params):
@@ -58,12 +56,10 @@ class SeqSLAMParams(Params):
         return self
 
 
-class SeqSLAM(Matcher):
+class SeqSLAM(Matcher[SeqSLAMParams]):
     """Local sequence matching with contrast enhancement and a velocity search."""
 
     name = "seqslam"
-    Params = SeqSLAMParams
-    params: SeqSLAMParams
 
     @property
     def window(self) -> int:
@@ -76,25 +72,17 @@ class SeqSLAM(Matcher):
         fwd = np.arange(p.vmin, p.vmax + 1e-9, p.vstep)
         return np.concatenate([fwd, -fwd]) if p.reverse else fwd
 
-    def fit(self, database: np.ndarray) -> None:
+    def _fit(self, database: np.ndarray) -> None:
         """Keep the database (in stream order) and its squared norms."""
-        self.db = check_descriptors(database, who=self.name) if len(database) else \
-            np.zeros((0, 0), np.float32)
+        self.db = database
         self.db_sq = np.einsum("ij,ij->i", self.db, self.db)
 
-    def match(self, query: np.ndarray, *, query_index: int | None = None,
-              candidates: np.ndarray | None = None, k: int = 1) -> MatchResult:
+    def _match(self, query: np.ndarray, *, limit: int, candidates: np.ndarray | None,
+               k: int) -> tuple[tuple[Candidate, ...], float]:
         """Score trajectories ending at every allowed candidate row; best first."""
         p = self.params
-        qi = query_index if query_index is not None else -1
-        limit = allowed_limit(len(self.db), query_index, p.exclude_recent)
-        if limit == 0:
-            return MatchResult(qi, (), -np.inf)
-        q = check_query(query, dim=self.db.shape[1], who=self.name)[-p.ds:]
-        cand = restrict(candidates, limit)
-        cand = np.arange(limit) if cand is None else cand
-        if cand.size == 0:
-            return MatchResult(qi, (), -np.inf)
+        q = query[-p.ds:]
+        cand = np.arange(limit) if candidates is None else candidates
         t_len = q.shape[0]
         vel = self.velocities()
         steps = np.arange(t_len - 1, -1, -1)  # steps back from the newest query frame
@@ -102,7 +90,7 @@ class SeqSLAM(Matcher):
         idx = cand[:, None, None] - offsets[None]  # (C, V, T)
         valid = (idx >= 0) & (idx < limit)
         if not valid.any():
-            return MatchResult(qi, (), -np.inf)
+            return (), -np.inf
         enhanced, raw = self._differences(q, np.where(valid, idx, 0), valid, limit)
         value = self._trajectory_values(enhanced, valid)  # (C, V)
         best_v = np.argmin(value, axis=1)
@@ -110,13 +98,13 @@ class SeqSLAM(Matcher):
         order = np.argsort(cand_value, kind="stable")
         finite = order[np.isfinite(cand_value[order])]
         if finite.size == 0:
-            return MatchResult(qi, (), -np.inf)
+            return (), -np.inf
         top = finite[:k]
         cands = tuple(Candidate(int(cand[c]), float(cand_value[c]), bool(vel[best_v[c]] < 0))
                       for c in top)
         b = finite[0]
         score = self._decision(cand, cand_value, b, raw[b, best_v[b]], valid[b, best_v[b]])
-        return MatchResult(qi, cands, score)
+        return cands, score
 
     def _differences(self, q: np.ndarray, idx: np.ndarray, valid: np.ndarray,
                      limit: int) -> tuple[np.ndarray, np.ndarray]:

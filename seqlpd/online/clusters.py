@@ -14,8 +14,8 @@ Policy:
   (descriptors added meanwhile are assigned to the new centres then); the query path never
   waits for it. ``"sync"`` runs it inline when due (deterministic: used where runs must repeat
   exactly); ``"manual"`` only when :meth:`recluster` is called.
-* Queries route to the ``top_clusters`` clusters whose super keyframes are nearest, as in the
-  offline :class:`~seqlpd.matching.coarse_to_fine.CoarseToFineIndex`.
+* Queries route to the ``top_clusters`` clusters whose super keyframes are nearest, through
+  the same :func:`~seqlpd.matching.coarse_to_fine.route_clusters` as the offline index.
 """
 
 from __future__ import annotations
@@ -23,11 +23,12 @@ from __future__ import annotations
 import logging
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
 from seqlpd.core.clusterer import Clusterer
+from seqlpd.matching.coarse_to_fine import route_clusters
 
 logger = logging.getLogger(__name__)
 
@@ -49,7 +50,7 @@ class ClusterState:
 class IncrementalClusters:
     """Nearest-centre assignment with the D check, plus periodic full re-clustering."""
 
-    def __init__(self, clusterer: Clusterer, *, top_clusters: int = 3, min_frames: int = 100,
+    def __init__(self, clusterer: Clusterer[Any], *, top_clusters: int = 3, min_frames: int = 100,
                  every: int = 500, mode: ReclusterMode = "background") -> None:
         self.clusterer = clusterer
         self.top_clusters = top_clusters
@@ -59,18 +60,16 @@ class IncrementalClusters:
         self.state: ClusterState | None = None
         self.n_reclusterings = 0
         self._pool: ThreadPoolExecutor | None = None
-        self._job: Future[tuple[ClusterState, int]] | None = None
+        self._job: Future[ClusterState] | None = None
 
     # ---- full clustering -------------------------------------------------------------
-    def _cluster(self, snapshot: np.ndarray) -> tuple[ClusterState, int]:
+    def cluster(self, snapshot: np.ndarray) -> ClusterState:
+        """A full clustering of ``snapshot`` (the map's first rows), with its cap D."""
         res = self.clusterer.fit(snapshot)
-        radius = np.linalg.norm(snapshot - res.centres[res.labels], axis=1)
-        cap = getattr(self.clusterer.params, "max_distance", None)
-        cap = float(radius.max()) if cap is None else float(cap)
-        state = ClusterState(res.centres.copy(), res.super_keyframes.astype(np.int64),
-                             snapshot[res.super_keyframes].copy(), cap,
-                             res.labels.astype(np.int64), len(snapshot))
-        return state, len(snapshot)
+        cap = self.clusterer.distance_cap(snapshot, res)
+        return ClusterState(res.centres.copy(), res.super_keyframes.astype(np.int64),
+                            snapshot[res.super_keyframes].copy(), cap,
+                            res.labels.astype(np.int64), len(snapshot))
 
     def due(self, n: int) -> bool:
         """Whether a full clustering is due with ``n`` descriptors in the map."""
@@ -84,34 +83,49 @@ class IncrementalClusters:
         ``db`` holds every descriptor added so far, in order; its newest row must already
         be labelled by :meth:`assign` when clusters exist.
         """
-        self._install_finished(db)
+        self.install_finished(db)
         if self.mode == "manual" or not self.due(len(db)):
             return
         if self.mode == "sync":
-            self._install(*self._cluster(db.copy()), db)
-        elif self._job is None:
-            if self._pool is None:
-                self._pool = ThreadPoolExecutor(1, thread_name_prefix="seqlpd-recluster")
-            self._job = self._pool.submit(self._cluster, db.copy())
+            self.install(self.cluster(db.copy()), db)
+        else:
+            self.start(db)
+
+    def start(self, db: np.ndarray) -> bool:
+        """Start a full clustering of ``db`` in the worker thread; False if one is running."""
+        if self._job is not None or not len(db):
+            return False
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(1, thread_name_prefix="seqlpd-recluster")
+        self._job = self._pool.submit(self.cluster, db.copy())
+        return True
 
     def recluster(self, db: np.ndarray) -> None:
         """Cluster the whole map now, in the calling thread (on demand)."""
         if len(db):
-            self._install(*self._cluster(db.copy()), db)
+            self.install(self.cluster(db.copy()), db)
 
-    def _install_finished(self, db: np.ndarray) -> None:
-        if self._job is not None and self._job.done():
-            job, self._job = self._job, None
-            self._install(*job.result(), db)
+    def install_finished(self, db: np.ndarray) -> bool:
+        """Install a finished background clustering, if any; whether one was installed."""
+        if self._job is None or not self._job.done():
+            return False
+        job, self._job = self._job, None
+        self.install(job.result(), db)
+        return True
 
-    def _install(self, state: ClusterState, n_snap: int, db: np.ndarray) -> None:
+    def install(self, state: ClusterState, db: np.ndarray) -> None:
+        """Route with ``state`` from now on; rows of ``db`` it did not see are assigned."""
         self.state = state
         self.n_reclusterings += 1
-        if len(db) > n_snap:  # frames added while the job ran
-            for i in range(n_snap, len(db)):
-                self.assign(db[i], i)
+        for i in range(state.n_clustered, len(db)):  # frames added while the job ran
+            self.assign(db[i], i)
         logger.info("clusters: %d clusters over %d descriptors (cap D=%.4g)",
-                    len(state.centres), n_snap, state.cap)
+                    len(state.centres), state.n_clustered, state.cap)
+
+    def restore(self, state: ClusterState | None, n_reclusterings: int) -> None:
+        """Take a saved routing state (from a snapshot) as it was."""
+        self.state = state
+        self.n_reclusterings = n_reclusterings
 
     def wait(self) -> None:
         """Block until a running background job has finished (it is installed on next step)."""
@@ -149,8 +163,6 @@ class IncrementalClusters:
         s = self.state
         if s is None:
             return None
-        d = np.einsum("ij,ij->i", s.keys - query, s.keys - query)
-        n = min(self.top_clusters, d.size)
-        top = np.argpartition(d, n - 1)[:n]
+        top = route_clusters(s.keys, query, self.top_clusters)
         labels = s.labels[:limit]
         return np.flatnonzero(np.isin(labels, top)).astype(np.int64)

@@ -21,16 +21,16 @@ from typing import Any
 
 import numpy as np
 
+from seqlpd.assembly import Assembly, ConfigSource, VerifierSpec, assemble, from_components
 from seqlpd.core.clusterer import Clusterer
-from seqlpd.core.component import Component, validate_params
 from seqlpd.core.descriptor import DescriptorExtractor
 from seqlpd.core.matcher import Matcher
-from seqlpd.core.verifier import Verifier
 from seqlpd.errors import InputError
 from seqlpd.export.common import check_pose
 from seqlpd.online.clusters import IncrementalClusters
-from seqlpd.online.params import DetectorStats, OnlineClosure, OnlineParams
-from seqlpd.online.state import MapState, component_block
+from seqlpd.online.params import DetectorStats, OnlineClosure
+from seqlpd.online.snapshot import ClusterSnapshot, DetectorSnapshot, MapEntry
+from seqlpd.online.state import MapState
 
 logger = logging.getLogger(__name__)
 
@@ -38,22 +38,45 @@ logger = logging.getLogger(__name__)
 class LoopDetector:
     """Online loop-closure detector; build it with :meth:`from_config` or from components."""
 
-    def __init__(self, descriptor: DescriptorExtractor, matcher: Matcher, *,
-                 clusterer: Clusterer | None = None, verifier: Verifier | None = None,
+    def __init__(self, descriptor: DescriptorExtractor[Any], matcher: Matcher[Any], *,
+                 clusterer: Clusterer[Any] | None = None, verifier: VerifierSpec = None,
                  config: dict[str, Any] | None = None, **online: Any) -> None:
-        self.params: OnlineParams = validate_params(  # type: ignore[assignment]
-            _OnlineSettings, online, prefix="online")
-        self.descriptor = descriptor
-        self.matcher = matcher
-        self.verifier = None if verifier is None or verifier.name == "none" else verifier
-        self._verifier_block = component_block(verifier)
-        self.config = config
-        top = self.params.top_clusters or 3
-        p = self.params
-        self.clusters = None if clusterer is None else IncrementalClusters(
-            clusterer, top_clusters=top, min_frames=p.min_cluster_frames,
+        self._setup(from_components(descriptor, matcher, clusterer=clusterer,
+                                    verifier=verifier, config=config, **online))
+
+    @classmethod
+    def from_assembly(cls, assembly: Assembly) -> LoopDetector:
+        """A detector over the components and rules of ``assembly``."""
+        det = cls.__new__(cls)
+        det._setup(assembly)
+        return det
+
+    @classmethod
+    def from_config(cls, source: ConfigSource, *, verifier: VerifierSpec = None,
+                    **online: Any) -> LoopDetector:
+        """Build from a pipeline config (YAML path, built-in name or mapping).
+
+        ``verifier`` is a registered name, a ``{type, params}`` block or an instance, and
+        replaces the config's; the other keywords are
+        :class:`~seqlpd.config.schema.OnlineParams` and override the config's ``online``
+        block. ``search.mode: exhaustive`` turns the clusters off; ``search.top_clusters`` is
+        used unless ``top_clusters`` is given.
+        """
+        return cls.from_assembly(assemble(source, verifier=verifier, **online))
+
+    def _setup(self, assembly: Assembly) -> None:
+        self.assembly = assembly
+        self.params = p = assembly.online
+        self.descriptor = assembly.descriptor
+        self.matcher = assembly.matcher
+        self.verifier = assembly.verifier
+        self.config = assembly.resolved
+        self.recent = assembly.recent
+        assert p.top_clusters is not None  # the assembly resolves it
+        self.clusters = None if assembly.clusterer is None else IncrementalClusters(
+            assembly.clusterer, top_clusters=p.top_clusters, min_frames=p.min_cluster_frames,
             every=p.recluster_every, mode=p.recluster)
-        self.map = MapState(descriptor.dim)
+        self.map = MapState(self.descriptor.dim)
         self.closures: list[OnlineClosure] = []
         self.stats = DetectorStats()
         self.map_id = uuid.uuid4().hex
@@ -61,31 +84,6 @@ class LoopDetector:
         self._fitted = -1
         self._lock = threading.RLock()
         self._closed = False
-
-    @classmethod
-    def from_config(cls, source: str | Path | dict[str, Any], *,
-                    verifier: str | dict[str, Any] | Verifier | None = None,
-                    **online: Any) -> LoopDetector:
-        """Build from a pipeline config (YAML path, built-in name or mapping).
-
-        ``verifier`` is a registered name, a ``{type, params}`` block or an instance; the
-        other keywords are :class:`~seqlpd.online.params.OnlineParams`. ``search.mode:
-        exhaustive`` turns the clusters off; ``search.top_clusters`` is used unless
-        ``top_clusters`` is given.
-        """
-        from seqlpd.config.loader import load_config
-        from seqlpd.pipeline.pipeline import build_block
-
-        cfg, resolved = load_config(source)
-        clusterer = build_block("clusterer", cfg.clusterer) if (
-            cfg.clusterer is not None and cfg.search.mode == "coarse_to_fine") else None
-        settings = {**cfg.online.model_dump(exclude_unset=True), **online}
-        settings.setdefault("top_clusters", cfg.search.top_clusters)
-        if verifier is None and cfg.verifier is not None:
-            verifier = build_block("verifier", cfg.verifier)
-        return cls(build_block("descriptor", cfg.descriptor), build_block("matcher", cfg.matcher),
-                   clusterer=clusterer, verifier=_make_verifier(verifier), config=resolved,
-                   **settings)
 
     # ---- the stream ------------------------------------------------------------------
     def add(self, points: np.ndarray, timestamp: float | None = None,
@@ -116,7 +114,8 @@ class LoopDetector:
         return self._insert(desc, ts, pose, xyz, n_bad)
 
     def query(self, points: np.ndarray | None = None, *, descriptor: np.ndarray | None = None,
-              timestamp: float | None = None) -> list[OnlineClosure]:
+              timestamp: float | None = None, pose: np.ndarray | None = None
+              ) -> list[OnlineClosure]:
         """Look for closures of a scan (or descriptor) without adding it to the map.
 
         The query is treated as the next frame of the stream (the same exclusion applies) and
@@ -132,29 +131,38 @@ class LoopDetector:
         else:
             desc = self._check_descriptor(descriptor)
         ts = None if timestamp is None else _check_timestamp(timestamp)
+        if pose is not None:
+            pose = check_pose(pose, what="pose of the query")
         with self._lock:
             n = len(self.map)
             window = self.map.descriptors[max(0, n - self.matcher.window + 1):n]
             seq = np.vstack([window, desc[None]])
-            return self._search(seq, n, self.stats.frames, ts, xyz, record=False)
+            travelled = self.map.travelled_to(pose) if pose is not None else None
+            return self._search(seq, n, self.stats.frames, ts, travelled, xyz, record=False)
 
     def recluster(self, wait: bool = True) -> None:
-        """Re-cluster the whole map now (in this thread; the query path keeps going after)."""
+        """Re-cluster the whole map now. ``wait=True`` clusters in this thread (readers keep
+        going meanwhile) and installs the result before returning; ``wait=False`` starts it
+        in the background worker, installed at the first ``add`` after it finishes (or by
+        :meth:`wait_for_clustering`)."""
         if self.clusters is None:
             return
         with self._lock:
-            snapshot = self.map.descriptors
-        if wait:
-            state, n_snap = self.clusters._cluster(snapshot.copy())
+            snapshot = self.map.descriptors.copy()
+        if not wait:
+            self.clusters.start(snapshot)
+            return
+        if len(snapshot):
+            state = self.clusters.cluster(snapshot)
             with self._lock:
-                self.clusters._install(state, n_snap, self.map.descriptors)
+                self.clusters.install(state, self.map.descriptors)
 
     def wait_for_clustering(self) -> None:
         """Block until a background re-clustering has finished, then install it."""
         if self.clusters is not None:
             self.clusters.wait()
             with self._lock:
-                self.clusters._install_finished(self.map.descriptors)
+                self.clusters.install_finished(self.map.descriptors)
 
     def close(self) -> None:
         """End the stream: stop the background worker. The map stays readable and savable."""
@@ -172,21 +180,67 @@ class LoopDetector:
         return len(self.map)
 
     # ---- persistence -----------------------------------------------------------------
-    def save(self, path: str | Path) -> None:
-        """Save the map (atomically; only frames not yet in the file are written)."""
-        from seqlpd.online.persist import save_detector
-
+    def snapshot(self) -> DetectorSnapshot:
+        """The detector's whole state as plain data (map rows are views: copy to keep)."""
         with self._lock:
-            save_detector(self, path)
+            m = self.map
+            entries = [MapEntry(m.frame_of(i),
+                                None if np.isnan(m.timestamps[i]) else float(m.timestamps[i]),
+                                m.descriptors[i], m.poses[i], m.points[i])
+                       for i in range(len(m))]
+            clusters = None if self.clusters is None else ClusterSnapshot(
+                self.clusters.state, self.clusters.n_reclusterings)
+            return DetectorSnapshot(
+                map_id=self.map_id, dim=self.descriptor.dim, blocks=self.assembly.blocks(),
+                online=self.params.model_dump(mode="json"), config=self.config,
+                entries=entries, closures=list(self.closures),
+                stats=DetectorStats(**vars(self.stats)), last_timestamp=self._last_ts,
+                clusters=clusters)
 
     @classmethod
-    def load(cls, path: str | Path, *, config: str | Path | dict[str, Any] | None = None
-             ) -> LoopDetector:
+    def restore(cls, snap: DetectorSnapshot, *, source: str | Path = "snapshot"
+                ) -> LoopDetector:
+        """Rebuild a detector from a snapshot; errors name ``source`` (e.g. the file)."""
+        from seqlpd.assembly import from_blocks
+        from seqlpd.errors import DataError
+
+        det = cls.from_assembly(from_blocks(snap.blocks, snap.online, snap.config,
+                                            source=source))
+        if snap.dim != det.descriptor.dim:
+            raise DataError(f"{source}: saved descriptors have dimension {snap.dim}, the "
+                            f"rebuilt descriptor '{det.descriptor.name}' gives "
+                            f"{det.descriptor.dim}")
+        det.map_id = snap.map_id
+        for e in snap.entries:
+            det.map.append(e.descriptor, e.frame, e.timestamp, e.pose, e.points)
+        det.stats = DetectorStats(**vars(snap.stats))
+        det._last_ts = snap.last_timestamp
+        det.closures = list(snap.closures)
+        if snap.clusters is not None and det.clusters is not None:
+            state = snap.clusters.state
+            if state is not None and len(state.labels) != len(det.map):
+                raise DataError(f"{source}: {len(state.labels)} cluster labels for "
+                                f"{len(det.map)} entries: the file is inconsistent")
+            det.clusters.restore(state, snap.clusters.n_reclusterings)
+        return det
+
+    def save(self, path: str | Path) -> None:
+        """Save the map (atomically; only frames not yet in the file are written)."""
+        from seqlpd.online.persist import save_snapshot
+
+        with self._lock:
+            save_snapshot(self.snapshot(), path)
+
+    @classmethod
+    def load(cls, path: str | Path, *, config: ConfigSource | None = None) -> LoopDetector:
         """Load a saved detector. With ``config``, a differing pipeline is an error naming
         the keys that differ."""
-        from seqlpd.online.persist import load_detector
+        from seqlpd.online.persist import check_same_config, load_snapshot
 
-        return load_detector(cls, path, config=config)
+        snap = load_snapshot(path)
+        if config is not None:
+            check_same_config(path, snap, config)
+        return cls.restore(snap, source=path)
 
     # ---- internals -------------------------------------------------------------------
     def _check_open(self) -> None:
@@ -207,13 +261,15 @@ class LoopDetector:
     def _check_meta(self, timestamp: float | None, pose: np.ndarray | None
                     ) -> tuple[float | None, np.ndarray | None]:
         ts = None if timestamp is None else _check_timestamp(timestamp)
-        if ts is None and self.params.exclude_seconds is not None:
+        if ts is None and self.recent.needs_timestamps:
             raise InputError("exclude_seconds is set, so every frame needs a timestamp")
         if ts is not None and self._last_ts is not None and ts < self._last_ts:
             raise InputError(f"timestamp {ts} goes backwards (previous frame: {self._last_ts}); "
                              f"frames must arrive in time order")
         if pose is not None:
             pose = check_pose(pose, what=f"pose of frame {self.stats.frames}")
+        elif self.recent.needs_travelled:
+            raise InputError("exclude_metres is set, so every frame needs a pose")
         return ts, pose
 
     def _next_frame(self, ts: float | None, n_bad: int) -> int:
@@ -240,29 +296,27 @@ class LoopDetector:
             if self.clusters is not None:
                 self.clusters.assign(desc, i)
             seq = self.map.descriptors[max(0, i - self.matcher.window + 1):i + 1]
-            out = self._search(seq, i, frame, ts, xyz, record=True)
+            out = self._search(seq, i, frame, ts, float(self.map.travelled[i]), xyz,
+                               record=True)
             if self.clusters is not None:
                 self.clusters.step(self.map.descriptors)
             return out
 
     def _search(self, seq: np.ndarray, i: int, frame: int, ts: float | None,
-                xyz: np.ndarray | None, *, record: bool) -> list[OnlineClosure]:
+                travelled: float | None, xyz: np.ndarray | None, *, record: bool
+                ) -> list[OnlineClosure]:
         p = self.params
-        limit = i + 1 if p.exclude_recent is None else max(0, i - p.exclude_recent + 1)
-        if p.exclude_seconds is not None and ts is not None:
-            limit = min(limit, self.map.before(ts - p.exclude_seconds, i))
-        limit = min(limit, len(self.map))
+        n = len(self.map)
+        limit = self.recent.limit(i, n, timestamps=self.map.timestamps, query_time=ts,
+                                  travelled=self.map.travelled, query_travelled=travelled)
         cand = None if self.clusters is None else self.clusters.candidates(seq[-1], limit)
-        if cand is None and limit < len(self.map):
-            cand = np.arange(limit, dtype=np.int64)
-        elif cand is not None:
-            cand = cand[cand < limit]
         if limit == 0 or (cand is not None and cand.size == 0):
             return []
-        if self._fitted != len(self.map):
+        if self._fitted != n:
             self.matcher.fit(self.map.descriptors)
-            self._fitted = len(self.map)
-        res = self.matcher.match(seq, query_index=i, candidates=cand, k=p.verify_top)
+            self._fitted = n
+        res = self.matcher.match(seq, query_index=i, candidates=cand, k=p.verify_top,
+                                 limit=limit)
         if res.best is None:
             return []
         if p.threshold is not None and res.score < p.threshold:
@@ -283,13 +337,12 @@ class LoopDetector:
             c = candidates[0]
             return OnlineClosure(frame, self.map.frame_of(c.index), score, True, c.reverse)
         assert xyz is not None
-        yaw_fn = getattr(self.descriptor, "relative_yaw", None)
         for c in candidates:
             match_pts = self.map.points[c.index]
             if match_pts is None:
                 raise InputError(f"frame {self.map.frame_of(c.index)} has no stored points "
                                  f"to verify against (keep_points=0 or added without points)")
-            yaw = yaw_fn(desc, self.map.descriptors[c.index]) if callable(yaw_fn) else None
+            yaw = self.descriptor.relative_yaw(desc, self.map.descriptors[c.index])
             v = self.verifier.verify(xyz, match_pts, initial_yaw=yaw)
             if v.accepted:
                 return OnlineClosure(frame, self.map.frame_of(c.index), score, True, c.reverse,
@@ -297,24 +350,6 @@ class LoopDetector:
         if record:
             self.stats.candidates_rejected_verification += 1
         return None
-
-
-class _OnlineSettings(Component):
-    """Lets :func:`validate_params` name the online settings in its errors (not registered)."""
-
-    kind = "online"
-    name = "detector"
-    Params = OnlineParams
-
-
-def _make_verifier(v: str | dict[str, Any] | Verifier | None) -> Verifier | None:
-    from seqlpd.plugins.registry import build
-
-    if v is None or isinstance(v, Verifier):
-        return v
-    if isinstance(v, str):
-        return build("verifier", v)
-    return build("verifier", v["type"], **v.get("params", {}))
 
 
 def _check_timestamp(t: Any) -> float:

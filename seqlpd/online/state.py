@@ -1,8 +1,7 @@
-"""The growing map of the online detector: descriptors, stream ids, timestamps, poses, scans."""
+"""The growing map of the online detector: descriptors, stream ids, timestamps, poses, scans,
+and the metres travelled up to each entry (from the poses, for the recent-frame rule)."""
 
 from __future__ import annotations
-
-from typing import Any
 
 import numpy as np
 
@@ -15,6 +14,7 @@ class MapState:
         self._desc = np.empty((capacity, dim), dtype=np.float32)
         self._frame = np.empty(capacity, dtype=np.int64)
         self._ts = np.empty(capacity, dtype=np.float64)  # NaN where unknown
+        self._travel = np.empty(capacity, dtype=np.float64)  # NaN once a pose is missing
         self.poses: list[np.ndarray | None] = []
         self.points: list[np.ndarray | None] = []
         self._n = 0
@@ -37,6 +37,11 @@ class MapState:
         """Seconds of each entry (NaN where the caller gave none)."""
         return self._ts[:self._n]
 
+    @property
+    def travelled(self) -> np.ndarray:
+        """Metres travelled up to each entry (NaN from the first entry without a pose)."""
+        return self._travel[:self._n]
+
     def frame_of(self, index: int) -> int:
         """Stream frame number of entry ``index``."""
         return int(self._frame[index])
@@ -49,23 +54,24 @@ class MapState:
             self._desc = np.concatenate([self._desc, np.empty((grow, self.dim), np.float32)])
             self._frame = np.concatenate([self._frame, np.empty(grow, np.int64)])
             self._ts = np.concatenate([self._ts, np.empty(grow, np.float64)])
+            self._travel = np.concatenate([self._travel, np.empty(grow, np.float64)])
         i = self._n
         self._desc[i] = desc
         self._frame[i] = frame
         self._ts[i] = np.nan if ts is None else ts
+        self._travel[i] = self.travelled_to(pose)
         self.poses.append(pose)
         self.points.append(points)
         self._n += 1
         return i
 
-    def before(self, t: float, upto: int) -> int:
-        """How many of the first ``upto`` entries have a timestamp ``<= t`` (sorted times)."""
-        ts = self._ts[:upto]
-        return int(np.searchsorted(ts, t, side="right")) if not np.isnan(ts).any() else 0
-
-
-def component_block(component: Any) -> dict[str, Any] | None:
-    """``{type, params}`` of a component (what a config block would say), or None."""
-    if component is None:
-        return None
-    return {"type": component.name, "params": component.params.model_dump(mode="json")}
+    def travelled_to(self, pose: np.ndarray | None) -> float:
+        """Metres travelled up to a new entry at ``pose`` (NaN without poses)."""
+        if pose is None:
+            return float("nan")
+        if self._n == 0:
+            return 0.0
+        prev = self.poses[self._n - 1]
+        if prev is None:
+            return float("nan")
+        return float(self._travel[self._n - 1] + np.linalg.norm(pose[:3, 3] - prev[:3, 3]))

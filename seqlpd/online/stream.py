@@ -8,12 +8,14 @@ from typing import Any
 
 import numpy as np
 
+from seqlpd.assembly import ConfigSource, assemble
 from seqlpd.core.dataset import Dataset
 from seqlpd.online.detector import LoopDetector
 from seqlpd.online.params import OnlineClosure
+from seqlpd.run_folder import RunFolder
 
 
-def feed_dataset(det: LoopDetector, dataset: Dataset, progress: bool = False
+def feed_dataset(det: LoopDetector, dataset: Dataset[Any], progress: bool = False
                  ) -> tuple[list[OnlineClosure], np.ndarray]:
     """Add every frame in order (with its timestamp and pose); return closures and ms/frame."""
     from tqdm import tqdm
@@ -29,22 +31,26 @@ def feed_dataset(det: LoopDetector, dataset: Dataset, progress: bool = False
     return closures, ms
 
 
-def run_online(config: str | Path | dict[str, Any], data: str | Path | None, out: Path, *,
+def run_online(config: ConfigSource, data: str | Path | None, out: Path, *,
                verifier: str | None = None, **online: Any) -> tuple[Path, dict[str, Any]]:
-    """Run a config online over a dataset; write closures, pose graph and the saved map."""
-    from seqlpd.export import write_closures_csv, write_g2o, write_kitti_poses
-    from seqlpd.pipeline import Pipeline
-    from seqlpd.pipeline.outputs import RunFolder
+    """Run a config online over a dataset; write closures, pose graph and the saved map.
 
-    pipe = Pipeline.from_config(config)
-    dataset = pipe.open_dataset(data)
-    if "recluster" not in pipe.cfg.online.model_fields_set:
-        # A run's results must not depend on when a background re-clustering finishes.
+    ``verifier`` and ``online`` override the config only where given. A config that leaves
+    ``online.recluster`` unset re-clusters synchronously here, so that a run's results never
+    depend on when a background re-clustering finishes.
+    """
+    from seqlpd.config.loader import load_config
+    from seqlpd.export import write_closures_csv, write_g2o, write_kitti_poses
+
+    cfg, resolved = load_config(config)
+    if "recluster" not in cfg.online.model_fields_set:
         online.setdefault("recluster", "sync")
-    det = LoopDetector.from_config(config, verifier=verifier, **online)
-    folder = RunFolder(out, pipe.cfg.name + "_online")
+    assembly = assemble(cfg, verifier=verifier, **online)
+    dataset = assembly.open_dataset(data)
+    det = LoopDetector.from_assembly(assembly)
+    folder = RunFolder(out, cfg.name + "_online")
     try:
-        closures, ms = feed_dataset(det, dataset, progress=pipe.cfg.runtime.progress)
+        closures, ms = feed_dataset(det, dataset, progress=cfg.runtime.progress)
         det.close()
         write_closures_csv(folder.path / "closures.csv", closures)
         if dataset.poses is not None:
@@ -56,7 +62,7 @@ def run_online(config: str | Path | dict[str, Any], data: str | Path | None, out
                    "ms_per_frame": {"median": float(np.median(ms)),
                                     "p95": float(np.percentile(ms, 95))}}
         folder.write_json("metrics.json", metrics)
-        folder.write_yaml("config.yaml", det.config)
+        folder.write_yaml("config.yaml", resolved)
         return folder.finish(), metrics
     except BaseException:
         folder.abandon()

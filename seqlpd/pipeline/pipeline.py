@@ -2,8 +2,8 @@
 
 :meth:`Pipeline.run` reads as the table of contents of a run: describe every frame, build the
 map index, match every frame against the frames before it, evaluate, write. Offline runs
-cluster the whole map once before matching; the online detector (``seqlpd.LoopDetector``)
-maintains clusters incrementally instead.
+cluster the whole map once before matching; the online detector (``seqlpd.LoopDetector``),
+its peer over the same :class:`~seqlpd.assembly.Assembly`, maintains clusters incrementally.
 """
 
 from __future__ import annotations
@@ -15,18 +15,18 @@ from typing import Any
 
 import numpy as np
 
-from seqlpd.config.loader import load_config
-from seqlpd.config.schema import ComponentBlock, PipelineConfig
+from seqlpd.assembly import Assembly, ConfigSource, assemble
+from seqlpd.config.schema import PipelineConfig
 from seqlpd.core.dataset import Dataset
 from seqlpd.core.descriptor import DescriptorExtractor
 from seqlpd.core.matcher import Matcher
-from seqlpd.errors import ConfigError, DataError
+from seqlpd.core.recent import travelled_distance
+from seqlpd.errors import DataError
 from seqlpd.pipeline import plots
 from seqlpd.pipeline.evaluation import Evaluation, make_evaluator
-from seqlpd.pipeline.outputs import RunFolder
 from seqlpd.pipeline.search import make_search
 from seqlpd.pipeline.timing import StageTimer
-from seqlpd.plugins.registry import build
+from seqlpd.run_folder import RunFolder
 from seqlpd.types import ClusterResult, MatchResult
 
 logger = logging.getLogger(__name__)
@@ -42,42 +42,32 @@ class RunResult:
     results: list[MatchResult]
 
 
-def build_block(kind: str, block: ComponentBlock) -> Any:
-    """Construct the component a config block names."""
-    return build(kind, block.type, **block.params)
-
-
 class Pipeline:
-    """Descriptor, optional clusterer and matcher, composed from a validated config."""
+    """Descriptor, optional clusterer and matcher of an :class:`Assembly`, run offline."""
 
-    def __init__(self, cfg: PipelineConfig, resolved: dict[str, Any] | None = None) -> None:
-        self.cfg = cfg
-        self.resolved = resolved if resolved is not None else cfg.model_dump(mode="json")
-        self.descriptor: DescriptorExtractor = build_block("descriptor", cfg.descriptor)
-        self.clusterer = build_block("clusterer", cfg.clusterer) if cfg.clusterer else None
-        self.matcher: Matcher = build_block("matcher", cfg.matcher)
-        self.search = make_search(cfg, self.clusterer)
+    def __init__(self, assembly: Assembly) -> None:
+        if assembly.config is None or assembly.resolved is None:
+            raise ValueError("an offline Pipeline needs an assembly made from a config "
+                             "(seqlpd.assembly.assemble)")
+        self.assembly = assembly
+        self.cfg: PipelineConfig = assembly.config
+        self.resolved: dict[str, Any] = assembly.resolved
+        self.descriptor: DescriptorExtractor[Any] = assembly.descriptor
+        self.clusterer = assembly.clusterer
+        self.matcher: Matcher[Any] = assembly.matcher
+        self.search = make_search(assembly.search, assembly.clusterer)
         self.timer = StageTimer()
 
     @classmethod
-    def from_config(cls, source: str | Path | dict[str, Any]) -> Pipeline:
+    def from_config(cls, source: ConfigSource) -> Pipeline:
         """Load, validate and build a pipeline from a YAML path, built-in name or mapping."""
-        cfg, resolved = load_config(source)
-        return cls(cfg, resolved)
+        return cls(assemble(source))
 
-    def open_dataset(self, data: str | Path | None = None) -> Dataset:
+    def open_dataset(self, data: str | Path | None = None) -> Dataset[Any]:
         """The dataset given on the command line, else the config's ``dataset`` block."""
-        if data is not None:
-            from seqlpd.data.open import open_dataset
+        return self.assembly.open_dataset(data)
 
-            return open_dataset(data)
-        if self.cfg.dataset is None:
-            raise ConfigError("no dataset: add a 'dataset' block to the config or pass --data",
-                              key="dataset")
-        dataset: Dataset = build_block("dataset", self.cfg.dataset)
-        return dataset
-
-    def run(self, dataset: Dataset | None = None, out: Path | None = None,
+    def run(self, dataset: Dataset[Any] | None = None, out: Path | None = None,
             descriptors: np.ndarray | None = None,
             clusters: ClusterResult | None = None) -> RunResult:
         """Describe, index, match, evaluate and (with ``out``) write one run.
@@ -88,12 +78,12 @@ class Pipeline:
         if descriptors is None:
             descriptors = self.describe(dataset)
         self.build_index(descriptors, clusters)
-        results = self.match_all(descriptors)
+        results = self.match_all(descriptors, dataset)
         evaluation = self.evaluate(dataset, results)
         folder = self.write(out, dataset, descriptors, results, evaluation) if out else None
         return RunResult(folder, evaluation.metrics, descriptors, results)
 
-    def describe(self, dataset: Dataset) -> np.ndarray:
+    def describe(self, dataset: Dataset[Any]) -> np.ndarray:
         """Descriptors of every frame, ``(N, D)``, computed in batches with a progress bar."""
         from tqdm import tqdm
 
@@ -123,33 +113,52 @@ class Pipeline:
         with self.timer.stage("index"):
             self.matcher.fit(descriptors)
 
-    def match_all(self, descriptors: np.ndarray) -> list[MatchResult]:
-        """Match each frame against the frames recorded before it."""
+    def match_all(self, descriptors: np.ndarray, dataset: Dataset[Any] | None = None
+                  ) -> list[MatchResult]:
+        """Match each frame against the frames the recent-frame policy allows before it
+        (its seconds and metres rules read the dataset's timestamps and poses)."""
         from tqdm import tqdm
 
-        w = self.matcher.window
+        w, n = self.matcher.window, len(descriptors)
+        limits = self.recent_limits(n, dataset)
         results = []
-        for i in tqdm(range(len(descriptors)), desc=f"match ({self.matcher.name})", unit="frame",
+        for i in tqdm(range(n), desc=f"match ({self.matcher.name})", unit="frame",
                       disable=not self.cfg.runtime.progress, leave=False):
             with self.timer.stage("coarse"):
                 cand = self.search.candidates(descriptors[i])
             with self.timer.stage("fine"):
                 results.append(self.matcher.match(descriptors[max(0, i - w + 1):i + 1],
-                                                  query_index=i, candidates=cand))
+                                                  query_index=i, candidates=cand,
+                                                  limit=int(limits[i])))
         return results
 
-    def evaluate(self, dataset: Dataset, results: list[MatchResult]) -> Evaluation:
+    def recent_limits(self, n: int, dataset: Dataset[Any] | None) -> np.ndarray:
+        """For each of ``n`` frames, how many leading frames it may match."""
+        policy = self.assembly.recent
+        times = travelled = None
+        if policy.needs_timestamps:
+            times = None if dataset is None else dataset.timestamps
+        if policy.needs_travelled:
+            positions = None if dataset is None else dataset.positions
+            travelled = None if positions is None else travelled_distance(positions)
+        return np.array([policy.limit(i, n, timestamps=times, travelled=travelled,
+                                      query_time=None if times is None else float(times[i]),
+                                      query_travelled=None if travelled is None
+                                      else float(travelled[i]))
+                         for i in range(n)], dtype=np.int64)
+
+    def evaluate(self, dataset: Dataset[Any], results: list[MatchResult]) -> Evaluation:
         """Precision-recall against pose ground truth, plus per-stage timing."""
         queries, matches, scores = _arrays(results)
         evaluation = make_evaluator(dataset, self.cfg.evaluation).evaluate(queries, matches,
                                                                             scores)
         evaluation.metrics["timing_ms"] = self.timer.summary()
-        info = getattr(self.search, "clusters", None)
+        info = self.search.clusters
         if info is not None:
             evaluation.metrics["clusters"] = {"k": info.n_clusters, **_plain(info.info)}
         return evaluation
 
-    def write(self, out: Path, dataset: Dataset, descriptors: np.ndarray,
+    def write(self, out: Path, dataset: Dataset[Any], descriptors: np.ndarray,
               results: list[MatchResult], ev: Evaluation) -> Path:
         """Write metrics, closures, curve, config and plots; publish the folder."""
         folder = RunFolder(out, self.cfg.name)
@@ -176,8 +185,9 @@ class Pipeline:
             folder.abandon()
             raise
 
-    def _plots(self, path: Path, dataset: Dataset, descriptors: np.ndarray, queries: np.ndarray,
-               matches: np.ndarray, scores: np.ndarray, ev: Evaluation, thr: float) -> None:
+    def _plots(self, path: Path, dataset: Dataset[Any], descriptors: np.ndarray,
+               queries: np.ndarray, matches: np.ndarray, scores: np.ndarray, ev: Evaluation,
+               thr: float) -> None:
         plots.plot_difference_matrix(descriptors, path / "difference_matrix.png")
         if ev.curve is None or dataset.poses is None:
             return

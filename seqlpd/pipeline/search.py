@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-from seqlpd.config.schema import PipelineConfig
+from seqlpd.assembly import SearchPolicy
 from seqlpd.core.clusterer import Clusterer
 from seqlpd.matching.coarse_to_fine import CoarseToFineIndex
 from seqlpd.types import ClusterResult
@@ -26,7 +28,7 @@ class ExhaustiveSearch:
 class CoarseToFineSearch:
     """Clusters the map and routes each query to its nearest super keyframes' clusters."""
 
-    def __init__(self, clusterer: Clusterer, top_clusters: int) -> None:
+    def __init__(self, clusterer: Clusterer[Any], top_clusters: int) -> None:
         self.clusterer = clusterer
         self.top_clusters = top_clusters
         self.clusters: ClusterResult | None = None
@@ -47,9 +49,9 @@ class CoarseToFineSearch:
         return self.index.candidates(query)
 
 
-def make_search(cfg: PipelineConfig, clusterer: Clusterer | None) -> ExhaustiveSearch | \
-        CoarseToFineSearch:
-    """The search strategy a config asks for."""
-    if cfg.search.mode == "exhaustive" or clusterer is None:
+def make_search(policy: SearchPolicy, clusterer: Clusterer[Any] | None
+                ) -> ExhaustiveSearch | CoarseToFineSearch:
+    """The search strategy the assembly decided on."""
+    if not policy.coarse_to_fine or clusterer is None:
         return ExhaustiveSearch()
-    return CoarseToFineSearch(clusterer, cfg.search.top_clusters)
+    return CoarseToFineSearch(clusterer, policy.top_clusters)

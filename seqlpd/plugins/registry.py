@@ -184,7 +184,7 @@ class Registry:
 
 def check_component(kind: str, cls: Any) -> None:
     """Reject a class that cannot be a ``kind`` component, naming it and the reason."""
-    from seqlpd import core
+    import seqlpd.core as core
 
     base = {"descriptor": core.DescriptorExtractor, "clusterer": core.Clusterer,
             "matcher": core.Matcher, "verifier": core.Verifier, "dataset": core.Dataset}[kind]

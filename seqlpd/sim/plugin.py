@@ -12,27 +12,29 @@ from seqlpd.plugins.hookspecs import Register, hookimpl
 from seqlpd.types import Frame
 
 
-class SimDataset(Dataset):
+class SimDatasetParams(Params):
+    """Parameters of :class:`SimDataset`."""
+
+    seed: int = 0
+    frames: int = 0
+    """Number of scans; 0 means the whole demo route or trajectory."""
+    route: Literal["procedural", "demo", "kitti"] = "demo"
+    trajectory: str | None = None
+    """A KITTI camera poses file to drive along (implies route 'kitti')."""
+    sensor: Literal["vlp16", "hdl64"] = "vlp16"
+
+
+class SimDataset(Dataset[SimDatasetParams]):
     """A simulated sequence (cached in the user cache), read back with the KITTI reader."""
 
     name: ClassVar[str] = "sim"
     summary: ClassVar[str] = "simulated LiDAR drive (procedural world, VLP-16/HDL-64)"
 
-    class Params(Params):
-        seed: int = 0
-        frames: int = 0
-        """Number of scans; 0 means the whole demo route or trajectory."""
-        route: Literal["procedural", "demo", "kitti"] = "demo"
-        trajectory: str | None = None
-        """A KITTI camera poses file to drive along (implies route 'kitti')."""
-        sensor: Literal["vlp16", "hdl64"] = "vlp16"
-
     def __init__(self, **params: object) -> None:
         super().__init__(**params)
         from seqlpd.data.kitti import KittiOdometry
         from seqlpd.sim.cache import cached_sequence
-
-        p: SimDataset.Params = self.params  # type: ignore[assignment]
+        p = self.params
         self.folder = cached_sequence(seed=p.seed, frames=p.frames, route=p.route,
                                       trajectory=p.trajectory, sensor=p.sensor)
         self._reader = KittiOdometry(path=str(self.folder))

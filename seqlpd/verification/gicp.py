@@ -56,13 +56,11 @@ def _small_gicp() -> Any:
     return small_gicp
 
 
-class GICPVerifier(Verifier):
+class GICPVerifier(Verifier[GICPParams]):
     """Accept a candidate when GICP aligns the two scans with enough inliers."""
 
     name = "gicp"
     summary = "small_gicp GICP registration, multi-heading seeds, inlier-ratio acceptance"
-    Params = GICPParams
-    params: GICPParams
 
     def seeds(self, initial_yaw: float | None) -> list[float]:
         """Yaws to start from: the given one, else ``headings`` evenly spaced ones."""

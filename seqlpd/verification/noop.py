@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from seqlpd.core.component import Params
 from seqlpd.core.verifier import Verification, Verifier
 
 
-class NoVerification(Verifier):
+class NoVerification(Verifier[Params]):
     """Accept every candidate; no relative pose is estimated."""
 
     name = "none"

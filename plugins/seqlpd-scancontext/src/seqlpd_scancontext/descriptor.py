@@ -61,13 +61,11 @@ def scan_context_matrices(clouds: list[np.ndarray], num_rings: int, num_sectors:
     return out.reshape(len(clouds), num_rings, num_sectors)
 
 
-class ScanContext(DescriptorExtractor):
+class ScanContext(DescriptorExtractor[ScanContextParams]):
     """Scan Context: ring x sector matrix of maximum point heights (Kim and Kim, IROS 2018)."""
 
     name: ClassVar[str] = "scancontext"
     summary: ClassVar[str] = "Scan Context max-height polar grid (Kim & Kim, IROS 2018)"
-    Params = ScanContextParams
-    params: ScanContextParams
 
     @property
     def dim(self) -> int:

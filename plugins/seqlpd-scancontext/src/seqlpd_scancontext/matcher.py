@@ -14,7 +14,7 @@ import numpy as np
 from pydantic import Field
 from scipy.spatial import cKDTree
 
-from seqlpd import Candidate, InputError, Matcher, MatchResult, Params
+from seqlpd import Candidate, InputError, Matcher, Params
 
 #: Score of a query that has no candidate left: no confidence at all (as seqlpd's matchers do).
 NO_MATCH_SCORE = float("-inf")
@@ -78,13 +78,11 @@ def scan_context_distance(a: np.ndarray, b: np.ndarray, num_rings: int = 20) -> 
     return float(dist[0]), float(shift_to_yaw_deg(shift[0], qa.shape[1]))
 
 
-class ScanContextMatcher(Matcher):
+class ScanContextMatcher(Matcher[ScanContextMatcherParams]):
     """Scan Context retrieval: ring-key KD-tree, then the shift-minimised column distance."""
 
     name: ClassVar[str] = "scancontext"
     summary: ClassVar[str] = "Scan Context ring-key tree + column-shift distance (yaw aware)"
-    Params = ScanContextMatcherParams
-    params: ScanContextMatcherParams
 
     def __init__(self, **params: object) -> None:
         super().__init__(**params)
@@ -110,32 +108,13 @@ class ScanContextMatcher(Matcher):
             raise InputError(f"matcher '{self.name}': {what} contains NaN or inf")
         return arr.astype(np.float32, copy=False)
 
-    def fit(self, database: np.ndarray) -> None:
+    def _fit(self, database: np.ndarray) -> None:
         """Index ``(N, num_rings*num_sectors)`` descriptors; N may be 0."""
-        db = self._check(database, "database")
         r, s = self.params.num_rings, self.params.num_sectors
-        mats = db.reshape(-1, r, s)
+        mats = database.reshape(-1, r, s)
         self._units, self._valid = _unit_columns(mats)
         self._keys = mats.mean(axis=2)
-        self._tree = cKDTree(self._keys) if len(db) else None
-
-    def _allowed(self, query_index: int | None, candidates: np.ndarray | None) -> np.ndarray:
-        n = self._keys.shape[0]
-        allowed = np.ones(n, dtype=bool)
-        if candidates is not None:
-            cand = np.asarray(candidates, dtype=np.int64).ravel()
-            if cand.size and (cand.min() < 0 or cand.max() >= n):
-                raise InputError(f"matcher '{self.name}': candidate indices must lie in "
-                                 f"[0, {n}); got range [{cand.min()}, {cand.max()}]")
-            allowed[:] = False
-            allowed[cand] = True
-        if query_index is not None:
-            if query_index < 0:
-                raise InputError(f"matcher '{self.name}': query_index must be >= 0, "
-                                 f"got {query_index}")
-            # Loops close with the past: the query, its recent frames and the future are out.
-            allowed[max(query_index - self.params.exclude_recent + 1, 0):] = False
-        return allowed
+        self._tree = cKDTree(self._keys) if len(database) else None
 
     def _preselect(self, key: np.ndarray, allowed: np.ndarray, want: int,
                    restricted: bool) -> np.ndarray:
@@ -159,22 +138,23 @@ class ScanContextMatcher(Matcher):
                                       self._valid[idx])
         return dist, shift_to_yaw_deg(shift, self.params.num_sectors)
 
-    def match(self, query: np.ndarray, *, query_index: int | None = None,
-              candidates: np.ndarray | None = None, k: int = 1) -> MatchResult:
-        """Best ``k`` database entries for the last descriptor of ``query``, nearest first."""
-        q = self._check(np.atleast_2d(query), "query")[-1]
-        qi = -1 if query_index is None else int(query_index)
-        if k < 1:
-            raise InputError(f"matcher '{self.name}': k must be >= 1, got {k}")
-        allowed = self._allowed(query_index, candidates)
+    def _match(self, query: np.ndarray, *, limit: int, candidates: np.ndarray | None,
+               k: int) -> tuple[tuple[Candidate, ...], float]:
+        """Best ``k`` entries below ``limit`` for the last descriptor of ``query``."""
+        q = query[-1]
+        allowed = np.zeros(self._keys.shape[0], dtype=bool)
+        if candidates is None:
+            allowed[:limit] = True
+        else:
+            allowed[candidates] = True
         key = q.reshape(self.params.num_rings, -1).mean(axis=1)
         pre = self._preselect(key, allowed, max(k, self.params.num_candidates),
                               candidates is not None)
         if pre.size == 0:
-            return MatchResult(qi, (), NO_MATCH_SCORE)
+            return (), NO_MATCH_SCORE
         dist, yaw = self.compare(q, pre)
         order = np.lexsort((pre, dist))[:k]
         cands = tuple(Candidate(int(pre[i]), float(dist[i]),
                                 reverse=bool(abs(yaw[i]) > self.params.reverse_yaw_deg))
                       for i in order)
-        return MatchResult(qi, cands, 1.0 - cands[0].distance)
+        return cands, 1.0 - cands[0].distance
