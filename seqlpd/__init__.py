@@ -40,11 +40,15 @@ _PUBLIC: dict[str, str] = {
     "get_registry": "seqlpd.plugins.registry",
     # pipelines
     "load_config": "seqlpd.config.loader",
+    "OnlineParams": "seqlpd.config.schema",
+    "Assembly": "seqlpd.assembly",
+    "assemble": "seqlpd.assembly",
     "Pipeline": "seqlpd.pipeline.pipeline",
     "LoopDetector": "seqlpd.online.detector",
 }
 
 __all__ = [
+    "Assembly",
     "Candidate",
     "Closure",
     "ClusterResult",
@@ -59,6 +63,7 @@ __all__ = [
     "LoopDetector",
     "MatchResult",
     "Matcher",
+    "OnlineParams",
     "Params",
     "Pipeline",
     "Register",
@@ -67,6 +72,7 @@ __all__ = [
     "Verification",
     "Verifier",
     "__version__",
+    "assemble",
     "build",
     "get_registry",
     "hookimpl",
@@ -88,7 +94,9 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:
+    from seqlpd.assembly import Assembly, assemble
     from seqlpd.config.loader import load_config
+    from seqlpd.config.schema import OnlineParams
     from seqlpd.core.clusterer import Clusterer
     from seqlpd.core.component import Component, Params
     from seqlpd.core.dataset import Dataset

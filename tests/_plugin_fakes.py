@@ -18,18 +18,17 @@ class TinyParams(Params):
     bins: int = 8
 
 
-class Histogram(DescriptorExtractor):
+class Histogram(DescriptorExtractor[TinyParams]):
     """Range histogram: a small, well-behaved descriptor."""
 
     name: ClassVar[str] = "fake_hist"
-    Params = TinyParams
 
     @property
     def dim(self) -> int:
-        return int(self.params.bins)  # type: ignore[attr-defined]
+        return int(self.params.bins)
 
     def _describe(self, clouds: list[np.ndarray]) -> np.ndarray:
-        bins = self.params.bins  # type: ignore[attr-defined]
+        bins = self.params.bins
         out = [np.histogram(np.linalg.norm(c[:, :3], axis=1), bins=bins, range=(0, 50))[0]
                for c in clouds]
         return np.asarray(out, dtype=np.float32) / np.array([[len(c)] for c in clouds])

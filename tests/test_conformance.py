@@ -17,7 +17,7 @@ from seqlpd.testing import (
     format_results,
     registered_components,
 )
-from seqlpd.types import Candidate, MatchResult
+from seqlpd.types import Candidate
 from tests._plugin_fakes import Histogram, TinyParams, WrongShape
 
 
@@ -100,11 +100,10 @@ def test_nan_accepting_and_order_dependent_descriptors_fail() -> None:
 
 
 def test_clusterer_with_bad_super_keyframes_fails() -> None:
-    class Bad(Clusterer):
+    class Bad(Clusterer[TinyParams]):
         """Labels by sign of the first coordinate, and lies about its super keyframes."""
 
         name: ClassVar[str] = "bad_clusterer"
-        Params = TinyParams
 
         def _fit(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             labels = (x[:, 0] > 0).astype(np.int64)
@@ -119,22 +118,22 @@ def test_clusterer_with_bad_super_keyframes_fails() -> None:
 
 
 def test_matcher_that_returns_recent_unsorted_frames_fails() -> None:
-    class Careless(Matcher):
-        """Returns the last frames in reverse order of quality."""
+    class CarelessParams(TinyParams):
+        exclude_recent: int = 50
+
+    class Careless(Matcher[CarelessParams]):
+        """Ignores the limit and returns candidates in reverse order of quality."""
 
         name: ClassVar[str] = "careless"
 
-        class Params(TinyParams):
-            exclude_recent: int = 50
-
-        def fit(self, database: np.ndarray) -> None:
+        def _fit(self, database: np.ndarray) -> None:
             self.db = database
 
-        def match(self, query, *, query_index=None, candidates=None, k=1):  # type: ignore[no-untyped-def]
+        def _match(self, query: np.ndarray, *, limit: int, candidates: np.ndarray | None,
+                   k: int) -> tuple[tuple[Candidate, ...], float]:
             d = np.linalg.norm(self.db - query[-1], axis=1)
             idx = np.argsort(d)[:k][::-1]
-            return MatchResult(query_index or 0, tuple(Candidate(int(i), float(d[i]))
-                                                       for i in idx), 1.0)
+            return tuple(Candidate(int(i), float(d[i])) for i in idx), 1.0
 
     st = statuses(check_matcher(Careless))
     assert st["sorted_candidates"] == "fail"
@@ -155,4 +154,4 @@ def test_kitti_dataset_conforms_on_real_scans() -> None:
         pytest.skip("no 'kitti' dataset registered")
     results = check_registered("dataset", "kitti", path=str(seq), published_tr=True,
                                partial=True)
-    assert [r.status for r in results] == ["pass", "pass"], format_results(results)
+    assert [r.status for r in results] == ["pass"] * 3, format_results(results)

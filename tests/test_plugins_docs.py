@@ -78,3 +78,21 @@ def test_config_reference_lists_parameters_with_defaults(tmp_path: Path) -> None
     stale = tmp_path / "ref.md"
     stale.write_text("old")
     assert main(["--check", "--out", str(stale)]) == 1
+
+
+def test_minimal_example_plugin_passes_mypy(tmp_path: Path) -> None:
+    """The example is what plugin authors copy, so it must type-check as written."""
+    from mypy import api
+
+    block = re.search(r"<!-- example: minimal-plugin -->\s*```python\n(.*?)```", GUIDE, re.S)
+    assert block
+    src = tmp_path / "docs_example_plugin.py"
+    src.write_text(block.group(1))
+    out, err, status = api.run([str(src), "--strict", "--ignore-missing-imports",
+                                "--no-incremental", "--cache-dir", str(tmp_path / "cache")])
+    assert status == 0, out + err
+    # and the check has teeth: a wrong parameter name is caught
+    src.write_text(block.group(1).replace("self.params.bins", "self.params.binz"))
+    out, _, status = api.run([str(src), "--strict", "--ignore-missing-imports",
+                              "--no-incremental", "--cache-dir", str(tmp_path / "cache")])
+    assert status == 1 and "binz" in out

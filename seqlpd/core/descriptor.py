@@ -62,8 +62,9 @@ class DescriptorExtractor(Component[P]):
         return self.describe([cloud])[0]
 
     def relative_yaw(self, query: np.ndarray, match: np.ndarray) -> float | None:
-        """Yaw in radians that turns the ``match`` scan onto the ``query`` scan, estimated
-        from their descriptors; ``None`` when the descriptor cannot tell (the default)."""
+        """The yaw (radians) of the relative pose that maps the query scan's points into the
+        match scan's frame, estimated from their descriptors: a verifier's starting yaw.
+        ``None`` when the descriptor cannot tell (the default)."""
         return None
 
     def checkpoint_identity(self) -> dict[str, Any] | None:

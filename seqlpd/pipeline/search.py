@@ -45,7 +45,7 @@ class CoarseToFineSearch:
 
     def candidates(self, query: np.ndarray) -> np.ndarray | None:
         """Members of the chosen clusters."""
-        assert self.index is not None, "build() first"
+        assert self.index is not None, "index the map first: CoarseToFineSearch.build"
         return self.index.candidates(query)
 
 

@@ -8,6 +8,7 @@ from collections.abc import Callable
 import numpy as np
 
 from seqlpd.core import DescriptorExtractor
+from seqlpd.core.descriptor import KNOWN_INVARIANCES
 from seqlpd.errors import InputError
 from seqlpd.testing.results import CheckResult, Outcome, run_check
 from seqlpd.testing.synthetic import rotate_yaw, street_cloud, translate
@@ -37,7 +38,7 @@ def descriptor_checks(ext: DescriptorExtractor,
     name = ext.name or type(ext).__name__
     cloud = street_cloud(4096, seed=0)
     others = [street_cloud(3000, seed=1), street_cloud(5000, seed=2)]
-    declared = {str(s) for s in getattr(ext, "invariances", ())}
+    declared = {str(s) for s in ext.invariances}
     cache: dict[str, np.ndarray] = {}
 
     def base() -> np.ndarray:
@@ -134,6 +135,25 @@ def descriptor_checks(ext: DescriptorExtractor,
             f"a {HUGE_POINTS}-point cloud gave shape {out.shape} or non-finite values"
         return "pass", f"{HUGE_POINTS} points in {ms:.0f} ms", ms
 
+    def capabilities() -> Outcome:
+        unknown = sorted(declared - set(KNOWN_INVARIANCES))
+        assert not unknown, (f"unknown invariances {unknown} declared; known: "
+                             f"{', '.join(KNOWN_INVARIANCES)}")
+        ident = ext.checkpoint_identity()
+        assert ident is None or isinstance(ident, dict), \
+            f"checkpoint_identity must return None or a dict, got {type(ident).__name__}"
+        turned = ext.describe([rotate_yaw(cloud, 60.0)])[0]
+        yaw = ext.relative_yaw(turned, base()[0])
+        if yaw is None:
+            return "pass", "invariances known; relative_yaw not offered", None
+        assert isinstance(yaw, float) and np.isfinite(yaw), \
+            f"relative_yaw must return a finite float or None, got {yaw!r}"
+        err = abs((np.degrees(yaw) + 60.0 + 180.0) % 360.0 - 180.0)
+        assert err <= 15.0, (f"the query is the reference turned by +60 deg, so the yaw that "
+                             f"maps it back is -60 deg; relative_yaw gave "
+                             f"{np.degrees(yaw):.1f} deg")
+        return "pass", f"relative_yaw within {err:.1f} deg of the truth", err
+
     yaws = [rotate_yaw(cloud, d) for d in (30.0, 90.0, 180.0)]
     shifts = [translate(cloud, (0.5, 0.0, 0.0)), translate(cloud, (0.0, -0.5, 0.0))]
     checks: list[tuple[str, Callable[[], Outcome]]] = [
@@ -146,6 +166,7 @@ def descriptor_checks(ext: DescriptorExtractor,
         ("tiny_clouds", tiny),
         ("nan_points", nan_cloud),
         ("huge_cloud", huge),
+        ("capabilities", capabilities),
     ]
     return [run_check(name, check, fn) for check, fn in checks]
 

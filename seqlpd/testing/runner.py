@@ -24,14 +24,15 @@ def _label(obj: Any) -> str:
     return getattr(obj, "name", "") or getattr(obj, "__name__", type(obj).__name__)
 
 
-def _instance(obj: Any, params: dict[str, Any]) -> tuple[Any, CheckResult | None]:
+def _instance(obj: type[Component[Any]] | Component[Any], params: dict[str, Any]
+              ) -> tuple[Any, CheckResult | None]:
     """Build ``obj`` if it is a class; a skip (missing required params) or failure otherwise."""
     if not isinstance(obj, type):
         return obj, None
     try:
         return obj(**params), None
     except ConfigError as exc:
-        schema: Any = obj.Params  # type: ignore[attr-defined]  # any Component class
+        schema = obj.Params
         required = [k for k, f in schema.model_fields.items()
                     if f.is_required() and k not in params]
         status: Status = "skip" if required else "fail"

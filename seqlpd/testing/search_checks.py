@@ -63,8 +63,16 @@ def clusterer_checks(cl: Clusterer) -> list[CheckResult]:
             return "pass", "an empty batch is rejected with InputError", None
         raise AssertionError("an empty descriptor batch was accepted; expected InputError")
 
+    def cap() -> Outcome:
+        res = state.get("res") or cl.fit(x)
+        d = cl.distance_cap(x, res)
+        assert isinstance(d, float) and np.isfinite(d) and d >= 0, \
+            f"distance_cap must be a finite float >= 0, got {d!r}"
+        return "pass", f"distance cap D = {d:.4g}", d
+
     checks = [("fit", fit), ("every_point_labelled", labelled),
-              ("super_keyframes_are_members", super_keyframes), ("empty_input", empty_input)]
+              ("super_keyframes_are_members", super_keyframes), ("empty_input", empty_input),
+              ("distance_cap", cap)]
     return [run_check(name, c, fn) for c, fn in checks]
 
 
@@ -80,10 +88,11 @@ def matcher_checks(m: Matcher, factory: Callable[..., Matcher]) -> list[CheckRes
     """Sorted candidates, recent frames excluded, restriction obeyed, empty database handled.
 
     ``factory(**overrides)`` builds a fresh matcher with the same parameters plus overrides.
-    A matcher that needs a particular descriptor size says so with an ``expected_dim`` attribute.
+    A matcher that needs a particular descriptor size says so with its ``expected_dim``.
     """
     name = m.name or type(m).__name__
-    dim = int(getattr(m, "expected_dim", None) or 32)
+    declared = m.expected_dim
+    dim = int(declared or 32)
     db = drive(120, dim)
     window = max(int(m.window), 1)
     excl = exclusion_param(type(m))
@@ -130,6 +139,21 @@ def matcher_checks(m: Matcher, factory: Callable[..., Matcher]) -> list[CheckRes
                                     f"{[c.index for c in res.candidates]}")
         return "pass", f"{excl}={EXCLUDE}: no frame newer than q-{EXCLUDE}; all-excluded OK", None
 
+    def limit_obeyed() -> Outcome:
+        m.fit(db)
+        q = 110
+        idx = check_result(m.match(query_at(q), query_index=q, limit=40, k=5), len(db), 5)
+        assert idx and max(idx) < 40, f"with limit=40, query {q} got candidates {idx}"
+        res = m.match(query_at(q), query_index=q, limit=0, k=5)
+        assert not res.candidates and res.score == -np.inf, \
+            "limit=0 must give no candidates and score -inf"
+        return "pass", "the caller's limit replaces the matcher's own exclusion", None
+
+    def expected_dim() -> Outcome:
+        assert declared is None or (isinstance(declared, int) and declared > 0), \
+            f"expected_dim must be None or a positive int, got {declared!r}"
+        return "pass", f"expected_dim = {declared}", None
+
     def restricted() -> Outcome:
         m.fit(db)
         allowed = np.arange(0, len(db), 3)
@@ -158,7 +182,8 @@ def matcher_checks(m: Matcher, factory: Callable[..., Matcher]) -> list[CheckRes
         return "info", f"revisit query 105 (of frame 20) matched {best}: " \
                        f"{'found' if hit else 'missed'}", float(hit)
 
-    checks = [("sorted_candidates", sorted_candidates), ("recent_frames_excluded", recent_excluded),
+    checks = [("expected_dim", expected_dim), ("sorted_candidates", sorted_candidates),
+              ("recent_frames_excluded", recent_excluded), ("limit_obeyed", limit_obeyed),
               ("candidate_restriction", restricted), ("empty_database", empty_database),
               ("synthetic_revisit", revisit)]
     return [run_check(name, c, fn) for c, fn in checks]
@@ -191,7 +216,18 @@ def dataset_checks(ds: Dataset) -> list[CheckResult]:
         return "pass", f"poses {'given' if p is not None else 'absent'}, timestamps " \
                        f"{'given' if t is not None else 'absent'}", None
 
-    return [run_check(name, "frames", frames), run_check(name, "poses_timestamps", poses)]
+    def positions() -> Outcome:
+        pos = ds.positions
+        if pos is None:
+            return "pass", "positions absent", None
+        shape = np.shape(pos)
+        assert len(shape) == 2 and shape[0] == len(ds) and shape[1] in (2, 3), \
+            f"positions have shape {shape}; expected ({len(ds)}, 2) or ({len(ds)}, 3)"
+        assert np.isfinite(pos).all(), "positions hold NaN or inf"
+        return "pass", f"positions {shape}", None
+
+    return [run_check(name, "frames", frames), run_check(name, "poses_timestamps", poses),
+            run_check(name, "positions", positions)]
 
 
 def verifier_checks(v: Verifier) -> list[CheckResult]:

@@ -77,6 +77,14 @@ class ScanContext(DescriptorExtractor[ScanContextParams]):
         """``(num_rings, num_sectors)``: how to reshape one descriptor."""
         return self.params.num_rings, self.params.num_sectors
 
+    def relative_yaw(self, query: np.ndarray, match: np.ndarray) -> float | None:
+        """The yaw (radians) mapping the query scan into the match scan's frame, from the best
+        column shift between the two matrices (a verifier's starting yaw)."""
+        from seqlpd_scancontext.matcher import scan_context_distance
+
+        _, yaw_deg = scan_context_distance(query, match, self.params.num_rings)
+        return float(-np.radians(yaw_deg))
+
     def _describe(self, clouds: list[np.ndarray]) -> np.ndarray:
         p = self.params
         mats = scan_context_matrices(clouds, p.num_rings, p.num_sectors, p.max_range,
