@@ -90,10 +90,10 @@ def test_data_flag_wins(tmp_path: Path, captured: dict[str, Any]) -> None:
     assert captured["det"].params.threshold == -0.25
 
 
-def test_unset_recluster_runs_synchronously(tmp_path: Path, captured: dict[str, Any]) -> None:
+def test_unset_recluster_keeps_the_default(tmp_path: Path, captured: dict[str, Any]) -> None:
     cfg = _config(tmp_path)
     data = yaml.safe_load(cfg.read_text())
     del data["online"]["recluster"]
     cfg.write_text(yaml.safe_dump(data))
     _run(cfg, tmp_path)
-    assert captured["det"].params.recluster == "sync"
+    assert captured["det"].params.recluster == "background"

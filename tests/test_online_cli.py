@@ -44,7 +44,7 @@ def test_run_online_equals_hand_fed(tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     cli = read_closures_csv(tmp_path / "out" / "cli_online_online" / "latest" / "closures.csv")
 
-    det = LoopDetector.from_config(cfg, threshold=-0.6, recluster="sync")
+    det = LoopDetector.from_config(cfg, threshold=-0.6)
     ds = build("dataset", "folder", path=str(drive))
     by_hand = []
     for i in range(len(ds)):

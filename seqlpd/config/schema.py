@@ -54,6 +54,9 @@ class OnlineParams(Params):
     min_cluster_frames: int = Field(100, ge=2, description="first clustering at this map size")
     recluster_every: int = Field(500, ge=1, description="full re-clustering every N new frames")
     recluster: Literal["background", "sync", "manual"] = "background"
+    recluster_delay: int = Field(50, ge=1, description="background re-clustering takes "
+                                 "effect this many frames after its snapshot, waiting there "
+                                 "if unfinished, so closures never depend on thread timing")
     keep_points: int = Field(8192, ge=0, description="points kept per frame for verification "
                              "(evenly strided); 0 keeps none")
     verify_top: int = Field(1, ge=1, description="best candidates tried by the verifier")

@@ -10,10 +10,12 @@ Policy:
   a new cluster whose centre and super keyframe it is. Centres do not move between full
   clusterings, so an assignment never changes a past routing decision.
 * A full re-clustering is due every ``every`` new descriptors. ``mode="background"`` runs it in
-  a worker thread on a snapshot and installs the result at the first ``add`` after it finishes
-  (descriptors added meanwhile are assigned to the new centres then); the query path never
-  waits for it. ``"sync"`` runs it inline when due (deterministic: used where runs must repeat
-  exactly); ``"manual"`` only when :meth:`recluster` is called.
+  a worker thread on a snapshot of the first ``n`` descriptors and installs the result after
+  the map's ``n + delay``-th descriptor, a frame fixed when the job starts (waiting there if
+  the job has not finished); descriptors added meanwhile are assigned to the new centres then.
+  The closures therefore never depend on thread timing, and a saved map records the pending
+  job so that a loaded one installs it at the same frame. ``"sync"`` runs it inline when due;
+  ``"manual"`` only when :meth:`recluster` is called.
 * Queries route to the ``top_clusters`` clusters whose super keyframes are nearest, through
   the same :func:`~seqlpd.matching.coarse_to_fine.route_clusters` as the offline index.
 """
@@ -51,12 +53,16 @@ class IncrementalClusters:
     """Nearest-centre assignment with the D check, plus periodic full re-clustering."""
 
     def __init__(self, clusterer: Clusterer[Any], *, top_clusters: int = 3, min_frames: int = 100,
-                 every: int = 500, mode: ReclusterMode = "background") -> None:
+                 every: int = 500, mode: ReclusterMode = "background", delay: int = 50
+                 ) -> None:
         self.clusterer = clusterer
         self.top_clusters = top_clusters
         self.min_frames = min_frames
         self.every = every
         self.mode = mode
+        self.delay = delay
+        self.install_at: int | None = None  # map size at which the pending job takes effect
+        self.pending_snapshot: int | None = None  # descriptors the pending job clusters
         self.state: ClusterState | None = None
         self.n_reclusterings = 0
         self._pool: ThreadPoolExecutor | None = None
@@ -83,7 +89,8 @@ class IncrementalClusters:
         ``db`` holds every descriptor added so far, in order; its newest row must already
         be labelled by :meth:`assign` when clusters exist.
         """
-        self.install_finished(db)
+        if self.install_at is not None and len(db) >= self.install_at:
+            self.install_pending(db)
         if self.mode == "manual" or not self.due(len(db)):
             return
         if self.mode == "sync":
@@ -91,13 +98,17 @@ class IncrementalClusters:
         else:
             self.start(db)
 
-    def start(self, db: np.ndarray) -> bool:
-        """Start a full clustering of ``db`` in the worker thread; False if one is running."""
+    def start(self, db: np.ndarray, install_at: int | None = None) -> bool:
+        """Start a full clustering of ``db`` in the worker thread, to take effect once the map
+        holds ``install_at`` descriptors (default ``len(db) + delay``); False if one is
+        already pending."""
         if self._job is not None or not len(db):
             return False
         if self._pool is None:
             self._pool = ThreadPoolExecutor(1, thread_name_prefix="seqlpd-recluster")
         self._job = self._pool.submit(self.cluster, db.copy())
+        self.pending_snapshot = len(db)
+        self.install_at = len(db) + self.delay if install_at is None else install_at
         return True
 
     def recluster(self, db: np.ndarray) -> None:
@@ -105,11 +116,13 @@ class IncrementalClusters:
         if len(db):
             self.install(self.cluster(db.copy()), db)
 
-    def install_finished(self, db: np.ndarray) -> bool:
-        """Install a finished background clustering, if any; whether one was installed."""
-        if self._job is None or not self._job.done():
+    def install_pending(self, db: np.ndarray) -> bool:
+        """Install the pending background clustering now (waiting for it to finish);
+        whether there was one."""
+        if self._job is None:
             return False
         job, self._job = self._job, None
+        self.install_at = self.pending_snapshot = None
         self.install(job.result(), db)
         return True
 
@@ -122,22 +135,29 @@ class IncrementalClusters:
         logger.info("clusters: %d clusters over %d descriptors (cap D=%.4g)",
                     len(state.centres), state.n_clustered, state.cap)
 
-    def restore(self, state: ClusterState | None, n_reclusterings: int) -> None:
-        """Take a saved routing state (from a snapshot) as it was."""
+    def restore(self, state: ClusterState | None, n_reclusterings: int, db: np.ndarray,
+                pending: tuple[int, int] | None = None) -> None:
+        """Take a saved routing state as it was; ``pending`` (descriptors clustered, install
+        frame) restarts the job that was running when it was saved, on the same rows."""
         self.state = state
         self.n_reclusterings = n_reclusterings
+        if pending is not None:
+            n_snap, install_at = pending
+            self.start(db[:n_snap], install_at=install_at)
 
-    def wait(self) -> None:
-        """Block until a running background job has finished (it is installed on next step)."""
-        if self._job is not None:
-            self._job.result()
+    @property
+    def pending(self) -> tuple[int, int] | None:
+        """(descriptors clustered, map size at which it takes effect) of the pending job."""
+        if self.pending_snapshot is None or self.install_at is None:
+            return None
+        return self.pending_snapshot, self.install_at
 
     def close(self) -> None:
-        """Stop the worker thread (a running job is allowed to finish)."""
+        """Stop the worker thread (a running job is allowed to finish and stays pending, so a
+        save after closing still records it)."""
         if self._pool is not None:
             self._pool.shutdown(wait=True)
             self._pool = None
-        self._job = None
 
     # ---- incremental assignment and routing ------------------------------------------
     def assign(self, x: np.ndarray, index: int) -> int:

@@ -75,7 +75,7 @@ class LoopDetector:
         assert p.top_clusters is not None  # the assembly resolves it
         self.clusters = None if assembly.clusterer is None else IncrementalClusters(
             assembly.clusterer, top_clusters=p.top_clusters, min_frames=p.min_cluster_frames,
-            every=p.recluster_every, mode=p.recluster)
+            every=p.recluster_every, mode=p.recluster, delay=p.recluster_delay)
         self.map = MapState(self.descriptor.dim)
         self.closures: list[OnlineClosure] = []
         self.stats = DetectorStats()
@@ -143,7 +143,7 @@ class LoopDetector:
     def recluster(self, wait: bool = True) -> None:
         """Re-cluster the whole map now. ``wait=True`` clusters in this thread (readers keep
         going meanwhile) and installs the result before returning; ``wait=False`` starts it
-        in the background worker, installed at the first ``add`` after it finishes (or by
+        in the background worker, to take effect ``recluster_delay`` frames later (or at
         :meth:`wait_for_clustering`)."""
         if self.clusters is None:
             return
@@ -158,11 +158,10 @@ class LoopDetector:
                 self.clusters.install(state, self.map.descriptors)
 
     def wait_for_clustering(self) -> None:
-        """Block until a background re-clustering has finished, then install it."""
+        """Install the pending background re-clustering now, waiting for it to finish."""
         if self.clusters is not None:
-            self.clusters.wait()
             with self._lock:
-                self.clusters.install_finished(self.map.descriptors)
+                self.clusters.install_pending(self.map.descriptors)
 
     def close(self) -> None:
         """End the stream: stop the background worker. The map stays readable and savable."""
@@ -189,7 +188,7 @@ class LoopDetector:
                                 m.descriptors[i], m.poses[i], m.points[i])
                        for i in range(len(m))]
             clusters = None if self.clusters is None else ClusterSnapshot(
-                self.clusters.state, self.clusters.n_reclusterings)
+                self.clusters.state, self.clusters.n_reclusterings, self.clusters.pending)
             return DetectorSnapshot(
                 map_id=self.map_id, dim=self.descriptor.dim, blocks=self.assembly.blocks(),
                 online=self.params.model_dump(mode="json"), config=self.config,
@@ -221,7 +220,8 @@ class LoopDetector:
             if state is not None and len(state.labels) != len(det.map):
                 raise DataError(f"{source}: {len(state.labels)} cluster labels for "
                                 f"{len(det.map)} entries: the file is inconsistent")
-            det.clusters.restore(state, snap.clusters.n_reclusterings)
+            det.clusters.restore(state, snap.clusters.n_reclusterings, det.map.descriptors,
+                                 snap.clusters.pending)
         return det
 
     def save(self, path: str | Path) -> None:

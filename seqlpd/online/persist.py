@@ -32,11 +32,14 @@ def save_snapshot(snap: DetectorSnapshot, path: str | Path) -> None:
              for c in cl], dtype=np.float64).reshape(-1, 4, 4),
     }
     cluster_meta: dict[str, Any] | None = None
-    if snap.clusters is not None and snap.clusters.state is not None:
+    if snap.clusters is not None and (snap.clusters.state is not None or snap.clusters.pending):
+        cluster_meta = {"n_reclusterings": snap.clusters.n_reclusterings, "state": None,
+                        "pending": snap.clusters.pending}
         s = snap.clusters.state
-        arrays.update(centres=s.centres, key_index=s.key_index, keys=s.keys, labels=s.labels)
-        cluster_meta = {"cap": s.cap, "n_clustered": s.n_clustered,
-                        "n_reclusterings": snap.clusters.n_reclusterings}
+        if s is not None:
+            arrays.update(centres=s.centres, key_index=s.key_index, keys=s.keys,
+                          labels=s.labels)
+            cluster_meta["state"] = {"cap": s.cap, "n_clustered": s.n_clustered}
     meta = {"map_id": snap.map_id, "components": snap.blocks, "config": snap.config,
             "online": snap.online, "stats": vars(snap.stats),
             "last_timestamp": snap.last_timestamp, "dim": snap.dim, "clusters": cluster_meta}
@@ -58,9 +61,13 @@ def load_snapshot(path: str | Path) -> DetectorSnapshot:
         clusters = None
         if meta["clusters"] is not None:
             cm = meta["clusters"]
-            state = ClusterState(arrays["centres"], arrays["key_index"], arrays["keys"],
-                                 float(cm["cap"]), arrays["labels"], int(cm["n_clustered"]))
-            clusters = ClusterSnapshot(state, int(cm["n_reclusterings"]))
+            sm, state = cm["state"], None
+            if sm is not None:
+                state = ClusterState(arrays["centres"], arrays["key_index"], arrays["keys"],
+                                     float(sm["cap"]), arrays["labels"], int(sm["n_clustered"]))
+            pending = None if cm["pending"] is None else (int(cm["pending"][0]),
+                                                          int(cm["pending"][1]))
+            clusters = ClusterSnapshot(state, int(cm["n_reclusterings"]), pending)
         return DetectorSnapshot(
             map_id=meta["map_id"], dim=int(meta["dim"]), blocks=meta["components"],
             online=meta["online"], config=meta["config"], entries=entries,

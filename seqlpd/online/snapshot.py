@@ -29,10 +29,13 @@ class MapEntry:
 
 @dataclass(frozen=True)
 class ClusterSnapshot:
-    """The routing state of the incremental clusters and how many clusterings made it."""
+    """The routing state of the incremental clusters, how many clusterings made it, and the
+    background job pending when it was taken: (descriptors clustered, map size at which it
+    takes effect)."""
 
     state: ClusterState | None
     n_reclusterings: int
+    pending: tuple[int, int] | None = None
 
 
 @dataclass(frozen=True)

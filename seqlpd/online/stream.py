@@ -35,16 +35,12 @@ def run_online(config: ConfigSource, data: str | Path | None, out: Path, *,
                verifier: str | None = None, **online: Any) -> tuple[Path, dict[str, Any]]:
     """Run a config online over a dataset; write closures, pose graph and the saved map.
 
-    ``verifier`` and ``online`` override the config only where given. A config that leaves
-    ``online.recluster`` unset re-clusters synchronously here, so that a run's results never
-    depend on when a background re-clustering finishes.
+    ``verifier`` and ``online`` override the config only where given.
     """
     from seqlpd.config.loader import load_config
     from seqlpd.export import write_closures_csv, write_g2o, write_kitti_poses
 
     cfg, resolved = load_config(config)
-    if "recluster" not in cfg.online.model_fields_set:
-        online.setdefault("recluster", "sync")
     assembly = assemble(cfg, verifier=verifier, **online)
     dataset = assembly.open_dataset(data)
     det = LoopDetector.from_assembly(assembly)
