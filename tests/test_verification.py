@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -72,3 +73,48 @@ def test_registered_and_lazily_imported() -> None:
 def test_noop_verifier_keeps_paper_behaviour() -> None:
     res = build("verifier", "none").verify(np.zeros((5, 3)), np.zeros((5, 3)))
     assert res.accepted and res.relative_pose is None
+
+
+KITTI = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "kitti_scans" / \
+    "sequences"
+
+
+def _kitti(seq: str) -> Any:
+    if not (KITTI / seq).is_dir():
+        pytest.skip(f"real KITTI scans not found: {KITTI / seq}")
+    return build("dataset", "kitti", path=str(KITTI / seq), published_tr=True, partial=True)
+
+
+def test_real_reverse_revisit_verifies_with_the_true_pose() -> None:
+    """Frame 9 of KITTI 00 turned by 180 degrees (a road driven the other way) against
+    frame 0, 6.7 m away, stored as a map stores it (keep_points, keep_voxel); the pose must
+    match the shared poses."""
+    from seqlpd.verification.candidates import stride_points
+
+    seq00, seq05 = _kitti("00"), _kitti("05")
+    poses = seq00.poses
+    turn = yaw_matrix(np.pi)
+    query = seq00[9].points[:, :3] @ turn[:3, :3].T
+    truth = np.linalg.inv(poses[0]) @ poses[9] @ np.linalg.inv(turn)
+    v = build("verifier", "gicp")
+    res = v.verify(query, stride_points(seq00[0].points, 8192, 0.3))
+    assert res.accepted and res.relative_pose is not None
+    rot, _ = _errors(res.relative_pose, truth)
+    trans = float(np.linalg.norm((np.linalg.inv(truth) @ res.relative_pose)[:3, 3]))
+    assert trans < 0.5 and rot < 1.0, (trans, rot)
+    other = v.verify(seq00[0].points, stride_points(seq05[9].points, 8192, 0.3))
+    assert not other.accepted, other.fitness
+
+
+def test_too_few_points_is_a_rejection_not_a_closure() -> None:
+    match = read_points(SCAN)
+    res = build("verifier", "gicp").verify(match[:30], match)
+    assert not res.accepted and res.relative_pose is None
+
+
+def test_non_finite_yaw_is_an_error() -> None:
+    from seqlpd.errors import InputError
+
+    match = read_points(SCAN)
+    with pytest.raises(InputError, match="initial_yaw must be finite"):
+        build("verifier", "gicp").verify(match, match, initial_yaw=float("nan"))

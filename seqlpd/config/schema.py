@@ -33,6 +33,9 @@ class EvaluationConfig(_Strict):
     radius: float = Field(4.0, gt=0, description="metres in the ground plane")
     min_gap_frames: int = Field(50, ge=0)
     min_gap_seconds: float | None = Field(None, ge=0)
+    pose_translation_m: float = Field(1.0, gt=0, description="a verified closure's pose is "
+                                      "right within this translation of the ground truth's")
+    pose_rotation_deg: float = Field(2.0, gt=0, description="... and within this rotation")
 
 
 class OnlineParams(Params):
@@ -58,7 +61,9 @@ class OnlineParams(Params):
                                  "effect this many frames after its snapshot, waiting there "
                                  "if unfinished, so closures never depend on thread timing")
     keep_points: int = Field(8192, ge=0, description="points kept per frame for verification "
-                             "(evenly strided); 0 keeps none")
+                             "(voxel centroids, evenly strided); 0 keeps none")
+    keep_voxel: float = Field(0.3, ge=0, description="voxel size (m) of the kept points; 0 "
+                              "strides the raw scan")
     verify_top: int = Field(1, ge=1, description="best candidates tried by the verifier")
 
 

@@ -31,6 +31,7 @@ from seqlpd.online.clusters import IncrementalClusters
 from seqlpd.online.params import DetectorStats, OnlineClosure
 from seqlpd.online.snapshot import ClusterSnapshot, DetectorSnapshot, MapEntry
 from seqlpd.online.state import MapState
+from seqlpd.verification.candidates import stride_points, verify_candidates
 
 logger = logging.getLogger(__name__)
 
@@ -290,7 +291,7 @@ class LoopDetector:
                 raise InputError(f"timestamp {ts} goes backwards (previous: {self._last_ts})")
             frame = self._next_frame(ts, n_bad)
             kept = None if xyz is None or self.params.keep_points == 0 else \
-                _stride(xyz, self.params.keep_points)
+                stride_points(xyz, self.params.keep_points, self.params.keep_voxel)
             i = self.map.append(desc, frame, ts, pose, kept)
             self.stats.inserted += 1
             if self.clusters is not None:
@@ -337,19 +338,15 @@ class LoopDetector:
             c = candidates[0]
             return OnlineClosure(frame, self.map.frame_of(c.index), score, True, c.reverse)
         assert xyz is not None
-        for c in candidates:
-            match_pts = self.map.points[c.index]
-            if match_pts is None:
-                raise InputError(f"frame {self.map.frame_of(c.index)} has no stored points "
-                                 f"to verify against (keep_points=0 or added without points)")
-            yaw = self.descriptor.relative_yaw(desc, self.map.descriptors[c.index])
-            v = self.verifier.verify(xyz, match_pts, initial_yaw=yaw)
-            if v.accepted:
-                return OnlineClosure(frame, self.map.frame_of(c.index), score, True, c.reverse,
-                                     v.relative_pose, v.fitness)
-        if record:
-            self.stats.candidates_rejected_verification += 1
-        return None
+        found = verify_candidates(self.verifier, self.descriptor, xyz, desc, candidates,
+                                  lambda i: self.map.points[i], lambda i: self.map.descriptors[i])
+        if found is None:
+            if record:
+                self.stats.candidates_rejected_verification += 1
+            return None
+        c, v = found
+        return OnlineClosure(frame, self.map.frame_of(c.index), score, True, c.reverse,
+                             v.relative_pose, v.fitness)
 
 
 def _check_timestamp(t: Any) -> float:
@@ -369,10 +366,3 @@ def _clean_points(points: Any) -> tuple[np.ndarray, int]:
         logger.warning("dropped %d points with NaN or inf coordinates", n_bad)
         arr = arr[ok]
     return np.ascontiguousarray(arr, dtype=np.float32), n_bad
-
-
-def _stride(xyz: np.ndarray, keep: int) -> np.ndarray:
-    pts = xyz[:, :3]
-    if len(pts) <= keep:
-        return pts.copy()
-    return pts[np.linspace(0, len(pts) - 1, keep).astype(np.int64)].copy()

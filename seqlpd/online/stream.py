@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from seqlpd.assembly import ConfigSource, assemble
+from seqlpd.config.schema import EvaluationConfig
 from seqlpd.core.dataset import Dataset
 from seqlpd.online.detector import LoopDetector
 from seqlpd.online.params import OnlineClosure
@@ -29,6 +30,30 @@ def feed_dataset(det: LoopDetector, dataset: Dataset[Any], progress: bool = Fals
         closures += det.add(frame.points, timestamp=frame.timestamp, pose=frame.pose)
         ms[i] = (time.perf_counter() - t0) * 1000.0
     return closures, ms
+
+
+def closure_metrics(closures: list[OnlineClosure], dataset: Dataset[Any],
+                    cfg: EvaluationConfig) -> dict[str, Any]:
+    """Place precision of the closures and, for verified ones, pose precision and recall."""
+    from seqlpd.data.groundtruth import loop_ground_truth
+    from seqlpd.eval.poses import pose_metrics
+
+    assert dataset.poses is not None
+    poses = np.asarray(dataset.poses)
+    gt = loop_ground_truth(poses, radius=cfg.radius, min_gap_frames=cfg.min_gap_frames,
+                           min_gap_seconds=cfg.min_gap_seconds, timestamps=dataset.timestamps)
+    q = np.array([c.query for c in closures], np.int64)
+    m = np.array([c.match for c in closures], np.int64)
+    place_ok = gt.is_match(q, m) if len(q) else np.zeros(0, bool)
+    out: dict[str, Any] = {
+        "place_precision": float(place_ok.mean()) if len(q) else float("nan"),
+        "n_loop_queries": gt.n_loop_frames,
+        "place_recall": float(np.unique(q[place_ok]).size / max(gt.n_loop_frames, 1))}
+    if any(c.relative_pose is not None for c in closures):
+        out["pose"] = pose_metrics(closures, poses, gt.query_has_loop, place_ok,
+                                   translation_m=cfg.pose_translation_m,
+                                   rotation_deg=cfg.pose_rotation_deg)
+    return out
 
 
 def run_online(config: ConfigSource, data: str | Path | None, out: Path, *,
@@ -53,10 +78,12 @@ def run_online(config: ConfigSource, data: str | Path | None, out: Path, *,
             write_kitti_poses(folder.path / "poses_kitti.txt", dataset.poses)
             write_g2o(folder.path / "graph.g2o", closures, dataset.poses)
         det.save(folder.path / "map.sqlite")
-        metrics = {"n_frames": len(dataset), "n_closures": len(closures),
-                   "stats": vars(det.stats),
-                   "ms_per_frame": {"median": float(np.median(ms)),
-                                    "p95": float(np.percentile(ms, 95))}}
+        metrics: dict[str, Any] = {
+            "n_frames": len(dataset), "n_closures": len(closures), "stats": vars(det.stats),
+            "ms_per_frame": {"median": float(np.median(ms)),
+                             "p95": float(np.percentile(ms, 95))}}
+        if dataset.poses is not None:
+            metrics.update(closure_metrics(closures, dataset, cfg.evaluation))
         folder.write_json("metrics.json", metrics)
         folder.write_yaml("config.yaml", resolved)
         return folder.finish(), metrics

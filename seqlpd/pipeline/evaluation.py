@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -11,6 +12,8 @@ import numpy as np
 from seqlpd.config.schema import EvaluationConfig
 from seqlpd.core.dataset import Dataset
 from seqlpd.eval.loop_closure import PRCurve, evaluate_closures
+from seqlpd.eval.poses import pose_metrics
+from seqlpd.types import Closure
 
 logger = logging.getLogger(__name__)
 
@@ -28,7 +31,8 @@ class Evaluation:
 class NoGroundTruth:
     """Used when the dataset has no poses: closures are written, nothing is scored."""
 
-    def evaluate(self, queries: np.ndarray, matches: np.ndarray, scores: np.ndarray) -> Evaluation:
+    def evaluate(self, queries: np.ndarray, matches: np.ndarray, scores: np.ndarray,
+                 closures: Sequence[Closure] = ()) -> Evaluation:
         """Return an empty evaluation."""
         logger.warning("the dataset has no poses: closures are written but not scored")
         return Evaluation(metrics={"n_queries": len(queries)})
@@ -41,13 +45,17 @@ class PoseGroundTruth:
         from seqlpd.data.groundtruth import loop_ground_truth
 
         assert dataset.poses is not None
+        self.poses = np.asarray(dataset.poses)
+        self.cfg = cfg
         self.gt = loop_ground_truth(dataset.poses, radius=cfg.radius,
                                     min_gap_frames=cfg.min_gap_frames,
                                     min_gap_seconds=cfg.min_gap_seconds,
                                     timestamps=dataset.timestamps)
 
-    def evaluate(self, queries: np.ndarray, matches: np.ndarray, scores: np.ndarray) -> Evaluation:
-        """Precision-recall of the best match of each query."""
+    def evaluate(self, queries: np.ndarray, matches: np.ndarray, scores: np.ndarray,
+                 closures: Sequence[Closure] = ()) -> Evaluation:
+        """Precision-recall of the best match of each query; for closures that carry a
+        relative pose, pose precision and recall as well."""
         ok = matches >= 0
         correct = np.zeros(len(queries), dtype=bool)
         correct[ok] = self.gt.is_match(queries[ok], matches[ok])
@@ -56,6 +64,12 @@ class PoseGroundTruth:
         metrics: dict[str, Any] = m.to_dict()
         metrics["n_loop_pairs"] = len(self.gt.pairs)
         metrics["n_reverse_loop_queries"] = int(np.unique(self.gt.pairs[self.gt.reverse, 0]).size)
+        if any(c.relative_pose is not None for c in closures):
+            place_ok = self.gt.is_match(np.array([c.query for c in closures], np.int64),
+                                        np.array([c.match for c in closures], np.int64))
+            metrics["pose"] = pose_metrics(closures, self.poses, self.gt.query_has_loop,
+                                           place_ok, translation_m=self.cfg.pose_translation_m,
+                                           rotation_deg=self.cfg.pose_rotation_deg)
         return Evaluation(metrics, curve, correct, np.asarray(self.gt.pairs))
 
 

@@ -26,8 +26,9 @@ from seqlpd.pipeline import plots
 from seqlpd.pipeline.evaluation import Evaluation, make_evaluator
 from seqlpd.pipeline.search import make_search
 from seqlpd.pipeline.timing import StageTimer
+from seqlpd.pipeline.verify import make_verification
 from seqlpd.run_folder import RunFolder
-from seqlpd.types import ClusterResult, MatchResult
+from seqlpd.types import Closure, ClusterResult, MatchResult
 
 logger = logging.getLogger(__name__)
 
@@ -40,6 +41,8 @@ class RunResult:
     metrics: dict[str, Any]
     descriptors: np.ndarray
     results: list[MatchResult]
+    closures: list[Closure]
+    """The accepted closures: verified ones carry a relative pose and fitness."""
 
 
 class Pipeline:
@@ -56,6 +59,8 @@ class Pipeline:
         self.clusterer = assembly.clusterer
         self.matcher: Matcher[Any] = assembly.matcher
         self.search = make_search(assembly.search, assembly.clusterer)
+        self.verification = make_verification(assembly.verifier, assembly.descriptor,
+                                              assembly.online)
         self.timer = StageTimer()
 
     @classmethod
@@ -79,9 +84,11 @@ class Pipeline:
             descriptors = self.describe(dataset)
         self.build_index(descriptors, clusters)
         results = self.match_all(descriptors, dataset)
-        evaluation = self.evaluate(dataset, results)
-        folder = self.write(out, dataset, descriptors, results, evaluation) if out else None
-        return RunResult(folder, evaluation.metrics, descriptors, results)
+        results, closures = self.verification.apply(dataset, descriptors, results, self.timer)
+        evaluation = self.evaluate(dataset, results, closures)
+        folder = self.write(out, dataset, descriptors, results, evaluation,
+                            closures) if out else None
+        return RunResult(folder, evaluation.metrics, descriptors, results, closures)
 
     def describe(self, dataset: Dataset[Any]) -> np.ndarray:
         """Descriptors of every frame, ``(N, D)``, computed in batches with a progress bar."""
@@ -120,6 +127,7 @@ class Pipeline:
         from tqdm import tqdm
 
         w, n = self.matcher.window, len(descriptors)
+        k = self.verification.candidates_per_query
         limits = self.recent_limits(n, dataset)
         results = []
         for i in tqdm(range(n), desc=f"match ({self.matcher.name})", unit="frame",
@@ -128,7 +136,7 @@ class Pipeline:
                 cand = self.search.candidates(descriptors[i])
             with self.timer.stage("fine"):
                 results.append(self.matcher.match(descriptors[max(0, i - w + 1):i + 1],
-                                                  query_index=i, candidates=cand,
+                                                  query_index=i, candidates=cand, k=k,
                                                   limit=int(limits[i])))
         return results
 
@@ -147,11 +155,13 @@ class Pipeline:
                                       else float(travelled[i]))
                          for i in range(n)], dtype=np.int64)
 
-    def evaluate(self, dataset: Dataset[Any], results: list[MatchResult]) -> Evaluation:
-        """Precision-recall against pose ground truth, plus per-stage timing."""
+    def evaluate(self, dataset: Dataset[Any], results: list[MatchResult],
+                 closures: list[Closure] | None = None) -> Evaluation:
+        """Precision-recall against pose ground truth (and the verified poses' precision),
+        plus per-stage timing."""
         queries, matches, scores = _arrays(results)
-        evaluation = make_evaluator(dataset, self.cfg.evaluation).evaluate(queries, matches,
-                                                                            scores)
+        evaluation = make_evaluator(dataset, self.cfg.evaluation).evaluate(
+            queries, matches, scores, closures or [])
         evaluation.metrics["timing_ms"] = self.timer.summary()
         info = self.search.clusters
         if info is not None:
@@ -159,7 +169,8 @@ class Pipeline:
         return evaluation
 
     def write(self, out: Path, dataset: Dataset[Any], descriptors: np.ndarray,
-              results: list[MatchResult], ev: Evaluation) -> Path:
+              results: list[MatchResult], ev: Evaluation,
+              closures: list[Closure] | None = None) -> Path:
         """Write metrics, closures, curve, config and plots; publish the folder."""
         folder = RunFolder(out, self.cfg.name)
         try:
@@ -174,6 +185,10 @@ class Pipeline:
                              ((q, m, f"{s:.6g}", int(m >= 0 and s >= thr), rv, int(c))
                               for q, m, s, rv, c in zip(queries, matches, scores, reverse,
                                                         correct, strict=True)))
+            if any(c.relative_pose is not None for c in closures or []):
+                from seqlpd.export import write_closures_csv
+
+                write_closures_csv(folder.path / "verified_closures.csv", closures or [])
             if ev.curve is not None:
                 folder.write_csv("pr_curve.csv", ["threshold", "precision", "recall"],
                                  zip(ev.curve.threshold, ev.curve.precision, ev.curve.recall,

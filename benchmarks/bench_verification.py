@@ -1,0 +1,86 @@
+"""Verified closures on simulated drives: pose precision and recall of the default pipeline
+with the ``gicp`` verifier, and the verification time per candidate.
+
+Each drive runs offline through ``configs/demo.yaml`` with ``verifier: gicp`` (its defaults),
+which verifies every query's best candidate exactly as the online detector does. A closure is
+right by pose when its relative pose lies within 1 m and 2 degrees of the ground truth's; pose
+recall is the share of loop frames (4 m, 50 frames back) with a pose-right closure.
+``--baseline`` adds the verifier as it was configured before (all points, 0.5, 4 headings).
+
+    python benchmarks/bench_verification.py --drive demo:503 --drive kitti00:501 --drive kitti08:502
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from verifier_criteria import parse_drive
+
+BASELINE = {"criterion": "all", "min_inlier_ratio": 0.5, "headings": 4}
+
+
+def run_drive(spec: str, verifier_params: dict[str, Any], label: str) -> dict[str, Any]:
+    """One offline run with verification; the metrics and the per-candidate times."""
+    from seqlpd.assembly import assemble
+    from seqlpd.config.loader import load_config
+    from seqlpd.pipeline import Pipeline
+
+    _, cfg = load_config("demo.yaml")
+    cfg["dataset"] = parse_drive(spec)
+    cfg["verifier"] = {"type": "gicp", "params": verifier_params}
+    cfg["runtime"] = {"progress": False, "plots": False}
+    pipe = Pipeline(assemble(cfg))
+    t0 = time.perf_counter()
+    res = pipe.run()
+    verify = pipe.timer.samples.get("verify", [])
+    ms = np.asarray(verify, dtype=np.float64)
+    pose = res.metrics.get("pose", {})
+    return {"drive": spec, "verifier": label, "params": verifier_params,
+            "n_frames": len(res.results), "n_loop_queries": res.metrics.get("n_true_loops"),
+            "n_candidates_verified": int(ms.size), "closures": len(res.closures),
+            "pose_precision": pose.get("pose_precision"),
+            "pose_recall": pose.get("pose_recall"),
+            "place_precision": pose.get("place_precision"),
+            "translation_error_m": pose.get("translation_error_m"),
+            "rotation_error_deg": pose.get("rotation_error_deg"),
+            "verify_ms": {"median": float(np.median(ms)) if ms.size else None,
+                          "p95": float(np.percentile(ms, 95)) if ms.size else None},
+            "wall_s": time.perf_counter() - t0}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--drive", action="append", required=True, help="NAME:SEED (repeatable)")
+    ap.add_argument("--baseline", action="store_true", help="also the previous settings")
+    ap.add_argument("--out", default="benchmarks/results/verification.json")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.with_suffix(".tmp").write_text("")  # fail now, not after the work, if unwritable
+    rows = []
+    for spec in args.drive:
+        rows.append(run_drive(spec, {}, "gicp (defaults)"))
+        print(json.dumps(rows[-1]), flush=True)
+        if args.baseline:
+            rows.append(run_drive(spec, BASELINE, "gicp, previous settings"))
+            print(json.dumps(rows[-1]), flush=True)
+    meta = {"machine": f"{platform.node()} {os.cpu_count()} CPUs", "python": sys.version.split()[0],
+            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
+    out.with_suffix(".tmp").unlink()
+    out.write_text(json.dumps({"meta": meta, "runs": rows}, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,197 @@
+"""Which acceptance test a registration verifier should use: candidate criteria measured on
+the candidates a pipeline really proposes, against pose ground truth.
+
+For each query of a simulated drive, the pipeline (``configs/demo.yaml`` unless ``--config``)
+proposes its ``--top`` best candidates. Each pair is registered by the ``gicp`` verifier
+(``--headings`` seed yaws on coarse voxels, refined down to its resolution), and these
+statistics of the pose it finds are recorded:
+
+* ``fit_all``   share of all query points with a match-scan point within 1 m (the old test);
+* ``fit_ng``    the same over non-ground points only (RANSAC ground plane removed);
+* ``bidir_ng``  the smaller of ``fit_ng`` query->match and match->query;
+* ``gain_ng``   ``fit_ng`` after alignment minus ``fit_ng`` of the identity transform;
+
+with the labels ``place_ok`` (within the evaluation radius) and ``pose_ok`` (within 1 m and
+2 degrees of the ground truth). ``--analyse`` turns the JSON lines into precision and recall
+per criterion and threshold.
+
+    python benchmarks/verifier_criteria.py --drive demo:7 --out benchmarks/results/vc_demo7.jsonl
+    python benchmarks/verifier_criteria.py --analyse benchmarks/results/vc_*.jsonl
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+DRIVES = {"demo": {"route": "demo"},
+          "kitti00": {"trajectory": "../shared/data/kitti_poses/00.txt"},
+          "kitti05": {"trajectory": "../shared/data/kitti_poses/05.txt"},
+          "kitti08": {"trajectory": "../shared/data/kitti_poses/08.txt"}}
+
+
+def parse_drive(spec: str) -> dict[str, Any]:
+    """``name:seed`` -> a sim dataset block."""
+    name, _, seed = spec.partition(":")
+    if name not in DRIVES or not seed.isdigit():
+        raise SystemExit(f"--drive {spec!r}: expected NAME:SEED with NAME in {sorted(DRIVES)}")
+    return {"type": "sim", "params": {**DRIVES[name], "seed": int(seed)}}
+
+
+def candidates(config: str, dataset: dict[str, Any], top: int) -> tuple[Any, Any, list[Any]]:
+    """The pipeline's results with ``top`` candidates per query."""
+    from seqlpd.assembly import assemble
+    from seqlpd.config.loader import load_config
+    from seqlpd.pipeline import Pipeline
+
+    _, cfg = load_config(config)
+    cfg["dataset"] = dataset
+    cfg["runtime"] = {"progress": False, "plots": False}
+    cfg["online"] = {**cfg.get("online", {}), "verify_top": top}
+    cfg["verifier"] = None
+    pipe = Pipeline(assemble(cfg))
+    ds = pipe.open_dataset()
+    desc = pipe.describe(ds)
+    pipe.build_index(desc)
+    pipe.verification.candidates_per_query = top
+    return pipe, ds, pipe.match_all(desc, ds)
+
+
+class Registrar:
+    """The ``gicp`` verifier's registration (its seeds and pyramid), then the statistics."""
+
+    def __init__(self, headings: int) -> None:
+        from seqlpd.verification.gicp import GICPVerifier
+
+        self.v = GICPVerifier(headings=headings, criterion="structure", min_inlier_ratio=0.0)
+
+    def run(self, q: np.ndarray, m: np.ndarray) -> dict[str, Any]:
+        from scipy.spatial import cKDTree
+
+        res = self.v.verify(q, m)
+        T = res.relative_pose if res.relative_pose is not None else np.eye(4)
+        v = self.v
+        q_ng, m_ng = v._fitness_points(_xyz(q)), v._fitness_points(_xyz(m))
+        q_all = _voxel(_xyz(q), v.params.downsampling_resolution)
+        m_all = _voxel(_xyz(m), v.params.downsampling_resolution)
+        f_ng = v._fitness(T, q_ng, cKDTree(m_ng))
+        return {"T": T.tolist(), "fit_ng": f_ng,
+                "fit_all": v._fitness(T, q_all, cKDTree(m_all)),
+                "bidir_ng": min(f_ng, v._fitness(np.linalg.inv(T), m_ng, cKDTree(q_ng))),
+                "gain_ng": f_ng - v._fitness(np.eye(4), q_ng, cKDTree(m_ng)),
+                "n_ng": len(q_ng)}
+
+
+def _xyz(pts: np.ndarray) -> np.ndarray:
+    return np.asarray(pts)[:, :3].astype(np.float64)
+
+
+def _voxel(pts: np.ndarray, res: float) -> np.ndarray:
+    key = np.floor(pts / res).astype(np.int64)
+    _, first = np.unique(key, axis=0, return_index=True)
+    return pts[np.sort(first)].astype(np.float64)
+
+
+def collect(args: argparse.Namespace) -> None:
+    from seqlpd.data.groundtruth import loop_ground_truth
+    from seqlpd.eval.poses import pose_errors
+    from seqlpd.verification.candidates import stride_points
+
+    block = parse_drive(args.drive)
+    _, ds, results = candidates(args.config, block, args.top)
+    poses = np.asarray(ds.poses)
+    gt = loop_ground_truth(poses, radius=4.0, min_gap_frames=50)
+    rng = np.random.default_rng(0)
+    loop_q = [r for r in results if r.best and gt.query_has_loop[r.query]]
+    other_q = [r for r in results if r.best and not gt.query_has_loop[r.query]]
+    take = min(len(loop_q), args.max_queries * 2 // 3)
+    picked = list(rng.choice(len(loop_q), take, replace=False)) if take else []
+    sel = [loop_q[i] for i in picked]
+    n_other = min(len(other_q), args.max_queries - len(sel))
+    sel += [other_q[i] for i in rng.choice(len(other_q), n_other, replace=False)]
+    reg = Registrar(args.headings)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with out.open("w") as f:
+        f.write(json.dumps({"drive": args.drive, "n_frames": len(ds),
+                            "n_loop_queries": int(gt.query_has_loop.sum()),
+                            "n_loop_queries_sampled": len(picked),
+                            "n_loop_queries_with_candidates": len(loop_q)}) + "\n")
+        for r in sorted(sel, key=lambda r: r.query):
+            q_pts = np.asarray(ds[r.query].points)
+            for rank, c in enumerate(r.candidates):
+                t0 = time.perf_counter()
+                st = reg.run(q_pts, stride_points(ds[c.index].points, 8192))
+                ms = (time.perf_counter() - t0) * 1000
+                tr, rot = pose_errors(np.array(st["T"])[None], np.array([r.query]),
+                                      np.array([c.index]), poses)
+                st.update(query=r.query, match=c.index, rank=rank, score=r.score,
+                          has_loop=bool(gt.query_has_loop[r.query]),
+                          place_ok=bool(gt.is_match(np.array([r.query]),
+                                                    np.array([c.index]))[0]),
+                          pose_ok=bool(tr[0] <= 1.0 and rot[0] <= 2.0),
+                          trans_err=float(tr[0]), rot_err=float(rot[0]), ms=ms)
+                del st["T"]
+                f.write(json.dumps(st) + "\n")
+                f.flush()
+
+
+def analyse(paths: list[str]) -> None:
+    for p in paths:
+        lines = Path(p).read_text().splitlines()
+        head, rows = json.loads(lines[0]), [json.loads(x) for x in lines[1:]]
+        top1 = [r for r in rows if r["rank"] == 0]
+        n_loop = sum(r["has_loop"] for r in top1)
+        print(f"\n{p}: {head['drive']}, {len(top1)} queries ({n_loop} with a loop), "
+              f"{len(rows)} pairs; median {np.median([r['ms'] for r in rows]):.0f} ms/pair")
+        for crit in ("fit_all", "fit_ng", "bidir_ng", "gain_ng"):
+            best = None
+            for thr in np.unique(np.round([r[crit] for r in rows], 3)):
+                for k in (1, 3):
+                    acc = []
+                    for q in {r["query"] for r in rows}:
+                        cand = sorted((r for r in rows if r["query"] == q and r["rank"] < k),
+                                      key=lambda r: r["rank"])
+                        hit = next((r for r in cand if r[crit] >= thr), None)
+                        if hit:
+                            acc.append(hit)
+                    if not acc:
+                        continue
+                    prec = np.mean([a["pose_ok"] for a in acc])
+                    rec = sum(a["pose_ok"] and a["has_loop"] for a in acc) / max(n_loop, 1)
+                    if prec >= 0.99 and (best is None or rec > best[2]):
+                        best = (thr, k, rec, prec, len(acc))
+            print(f"  {crit:10s} precision>=0.99: " + (
+                "never" if best is None else
+                f"thr {best[0]:.3f} top{best[1]}: recall {best[2]:.3f}, precision "
+                f"{best[3]:.3f}, {best[4]} accepted"))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--drive", help="NAME:SEED, e.g. demo:7 or kitti05:11")
+    ap.add_argument("--config", default="demo.yaml")
+    ap.add_argument("--top", type=int, default=3)
+    ap.add_argument("--headings", type=int, default=12)
+    ap.add_argument("--max-queries", type=int, default=450)
+    ap.add_argument("--out", default="benchmarks/results/verifier_criteria.jsonl")
+    ap.add_argument("--analyse", nargs="*")
+    args = ap.parse_args()
+    if args.analyse:
+        analyse(args.analyse)
+    else:
+        if not args.drive:
+            ap.error("--drive is required unless --analyse")
+        collect(args)
+
+
+if __name__ == "__main__":
+    main()
