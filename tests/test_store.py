@@ -11,6 +11,7 @@ import pytest
 import seqlpd.online.store as store
 from seqlpd.errors import ConfigError, DataError
 from seqlpd.online import LoopDetector
+from seqlpd.verification.candidates import stride_points
 from tests.online_helpers import as_tuples, config, detector, feed, stream
 
 SETTINGS = {"recluster": "sync", "min_cluster_frames": 100, "recluster_every": 150,
@@ -49,7 +50,9 @@ def test_poses_timestamps_and_points_survive(tmp_path: Path) -> None:
     det.save(tmp_path / "m.db")
     back = LoopDetector.load(tmp_path / "m.db")
     np.testing.assert_array_equal(back.map.poses[0], pose)
-    np.testing.assert_array_equal(back.map.points[0], pts)
+    kept = stride_points(pts, det.params.keep_points, det.params.keep_voxel)
+    np.testing.assert_array_equal(det.map.points[0], kept)
+    np.testing.assert_array_equal(back.map.points[0], kept)
     assert back.map.timestamps[0] == 5.0 and back._last_ts == 5.0
 
 
