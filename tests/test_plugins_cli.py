@@ -112,7 +112,20 @@ def test_listing_survives_a_component_whose_info_needs_a_missing_backend(
 
     fake_eps.append(FakeEntryPoint("nt", plugin_module("nt", NeedsTorch), FakeDist("pkg-nt")))
     get_registry(reload=True)
-    res = runner.invoke(app, ["plugins", "--json"])
+    res = runner.invoke(app, ["plugins", "--json", "--details"])
     assert res.exit_code == 0, res.output
     comp = {c["name"]: c for c in json.loads(res.output)["components"]}
     assert "torch" in comp["needs_backend"]["info"]["info_error"]
+
+
+def test_listing_plugins_does_not_import_torch() -> None:
+    """seqlpd plugins stays fast: torch (3 s to import) is loaded only for --details."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from typer.testing import CliRunner; from seqlpd.cli.main import app; "
+            "r = CliRunner().invoke(app, ['plugins', '--json']); assert r.exit_code == 0, "
+            "r.output; print('torch' in sys.modules, 'sklearn' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.split() == ["False", "False"], out.stdout + out.stderr

@@ -35,7 +35,8 @@ def world() -> PointWorld:
 
 def test_offline_and_online_give_the_same_verified_closures(world: PointWorld,
                                                             tmp_path: Path) -> None:
-    res = Pipeline.from_config(CFG).run(world, out=tmp_path)
+    res = Pipeline.from_config({**CFG, "runtime": {"progress": False, "plots": True}}).run(
+        world, out=tmp_path)
     det = LoopDetector.from_config(CFG)
     online = []
     for i in range(len(world)):
@@ -51,6 +52,7 @@ def test_offline_and_online_give_the_same_verified_closures(world: PointWorld,
     assert pose["n_verified"] == len(res.closures)
     assert 0.0 <= pose["pose_precision"] <= 1.0 and pose["translation_tolerance_m"] == 1.0
     assert res.folder is not None and (res.folder / "verified_closures.csv").is_file()
+    assert (res.folder / "pose_errors.png").is_file()
 
 
 def test_rejected_candidates_leave_no_match(world: PointWorld) -> None:

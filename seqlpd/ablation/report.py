@@ -24,7 +24,8 @@ logger = logging.getLogger(__name__)
 
 METRICS = (("max_f1", "max F1"), ("recall_at_100_precision", "R@100%P"),
            ("average_precision", "AP"), ("recall_at_1", "Recall@1"),
-           ("recall_at_1pct", "Recall@1%"))
+           ("recall_at_1pct", "Recall@1%"), ("pose.pose_precision", "pose precision"),
+           ("pose.pose_recall", "pose recall"))
 TIMES = (("describe_ms_per_frame", "describe ms/frame"), ("cluster_s", "cluster s"),
          ("match_ms_per_query", "match ms/query"))
 
@@ -43,12 +44,23 @@ def table_rows(sweep: Sweep, outcome: SweepOutcome) -> tuple[list[str], list[lis
         if rec["status"] != "ok":
             status += f": {rec.get('error', '')}"
         rows.append([spec.name, spec.dataset, *(spec.axes[a] for a in sweep.axis_names),
-                     *(m.get(k) for k, _ in METRICS), *(t.get(k) for k, _ in TIMES),
+                     *(metric(m, k) for k, _ in METRICS), *(t.get(k) for k, _ in TIMES),
                      rec.get("seconds"), status])
     f1 = header.index("max F1")
     rows.sort(key=lambda r: (r[1], r[-1].startswith("failed"),
                              -(r[f1] if isinstance(r[f1], (int, float)) else -1.0)))
     return header, rows
+
+
+def metric(metrics: dict[str, Any], key: str) -> Any:
+    """``metrics[key]``, where a dotted key reads a nested block (``pose.pose_precision``);
+    None when absent (a run without a verifier has no pose metrics)."""
+    value: Any = metrics
+    for part in key.split("."):
+        if not isinstance(value, dict) or part not in value:
+            return None
+        value = value[part]
+    return value
 
 
 def _fmt(v: Any) -> str:
@@ -84,30 +96,44 @@ def _plt() -> Any:
     return plt
 
 
-def pr_figure(dataset: str, recs: list[dict[str, Any]]) -> str | None:
-    """Every run's PR curve on one dataset, overlaid."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    n = 0
+#: PR curves drawn in colour and named in the legend; the rest are drawn thin and grey.
+PR_HIGHLIGHT = 6
+
+
+def pr_axes(dataset: str, recs: list[dict[str, Any]]) -> tuple[Any, Any] | None:
+    """The PR figure of one dataset: the best ``PR_HIGHLIGHT`` runs by max F1 in colour,
+    the rest grey, and the legend beside the axes (never on the curves)."""
+    curves = []
     for rec in recs:
         folder = rec.get("folder")
         p = Path(folder) / "pr_curve.csv" if folder else None
-        if p is None or not p.is_file():
-            continue
-        a = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
-        if a.size:
-            ax.plot(a[:, 2], a[:, 1], lw=1.5,
-                    label=f"{rec['label']} (F1 {rec['metrics'].get('max_f1', 0):.2f})")
-            n += 1
-    if n == 0:
-        plt.close(fig)
+        if p is not None and p.is_file():
+            a = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
+            if a.size:
+                curves.append((float(rec["metrics"].get("max_f1", 0.0)), rec["label"], a))
+    if not curves:
         return None
+    curves.sort(key=lambda c: -c[0])
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(9.0, 4.5))
+    for _, _, a in curves[PR_HIGHLIGHT:]:
+        ax.plot(a[:, 2], a[:, 1], lw=0.7, color="0.75", zorder=1)
+    if len(curves) > PR_HIGHLIGHT:
+        ax.plot([], [], lw=0.7, color="0.75", label=f"{len(curves) - PR_HIGHLIGHT} more runs")
+    for f1, label, a in curves[:PR_HIGHLIGHT]:
+        ax.plot(a[:, 2], a[:, 1], lw=1.6, zorder=2, label=f"{label} (F1 {f1:.2f})")
     ax.set(xlabel="recall", ylabel="precision", xlim=(0, 1.02), ylim=(0, 1.02),
            title=f"precision-recall: {dataset}")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     fig.tight_layout()
-    return _png(fig)
+    return fig, ax
+
+
+def pr_figure(dataset: str, recs: list[dict[str, Any]]) -> str | None:
+    """Every run's PR curve on one dataset, as an embedded PNG."""
+    made = pr_axes(dataset, recs)
+    return None if made is None else _png(made[0])
 
 
 def difference_figure(dataset: str, items: list[tuple[str, np.ndarray]], max_size: int = 600
@@ -255,6 +281,7 @@ def _figures(sweep: Sweep, outcome: SweepOutcome, cache: StageCache) -> list[tup
 
 
 _CSS = """body{font-family:system-ui,sans-serif;margin:2em;color:#222}
+.scroll{overflow-x:auto;max-width:100%}
 table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;padding:3px 6px}
 th{background:#f0f0f0}tr.failed td{background:#fde8e8}.warn{background:#fff4d6;padding:.6em;
 border:1px solid #e0b000}img{max-width:100%;border:1px solid #ddd;margin:.5em 0}"""
@@ -263,7 +290,9 @@ border:1px solid #e0b000}img{max-width:100%;border:1px solid #ddd;margin:.5em 0}
 _CHECK = """<script>window.addEventListener('load',function(){var im=document.images,ok=0;
 for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)ok++;}
 document.body.setAttribute('data-images-total',im.length);
-document.body.setAttribute('data-images-loaded',ok);});</script>"""
+document.body.setAttribute('data-images-loaded',ok);
+var d=document.documentElement;document.body.setAttribute('data-page-overflow',
+Math.max(0,d.scrollWidth-d.clientWidth));});</script>"""
 
 
 def _html(sweep: Sweep, outcome: SweepOutcome, header: list[str], rows: list[list[Any]],
@@ -281,11 +310,12 @@ def _html(sweep: Sweep, outcome: SweepOutcome, header: list[str], rows: list[lis
     if untrained:
         parts.append(f"<p class='warn'>Untrained networks (no trained weights were found; their "
                      f"figures measure a random network): {e(', '.join(untrained))}</p>")
-    parts.append("<table><tr>" + "".join(f"<th>{e(h)}</th>" for h in header) + "</tr>")
+    parts.append("<div class='scroll'><table><tr>" + "".join(f"<th>{e(h)}</th>" for h in header)
+                 + "</tr>")
     for r in rows:
         cls = " class='failed'" if str(r[-1]).startswith("failed") else ""
         parts.append(f"<tr{cls}>" + "".join(f"<td>{e(_fmt(v))}</td>" for v in r) + "</tr>")
-    parts.append("</table>")
+    parts.append("</table></div>")
     for title, png in figures:
         parts.append(f"<h2>{e(title)}</h2><img alt='{e(title)}' "
                      f"src='data:image/png;base64,{png}'>")

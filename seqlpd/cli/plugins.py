@@ -10,14 +10,16 @@ import typer
 from seqlpd.cli.common import user_errors
 
 
-def plugins_report() -> dict[str, Any]:
-    """The registry as plain data: components, loaded plugins, broken plugins, env vars."""
+def plugins_report(details: bool = False) -> dict[str, Any]:
+    """The registry as plain data: components, loaded plugins, broken plugins, env vars.
+    ``details`` adds each component's ``info()`` (parameter counts of the learned models,
+    which imports torch)."""
     from seqlpd.plugins.manager import ENV_DISABLE, ENV_PLUGINS, ENV_TRACE, env_list
     from seqlpd.plugins.registry import get_registry
 
     reg = get_registry()
     return {
-        "components": [reg.specs[k].to_dict() for k in sorted(reg.specs)],
+        "components": [reg.specs[k].to_dict(details) for k in sorted(reg.specs)],
         "plugins": [{"plugin": p.name, "distribution": p.distribution, "version": p.version}
                     for p in reg.plugins.values()],
         "broken": [b.to_dict() for b in reg.broken],
@@ -34,6 +36,8 @@ def _params_text(params: list[dict[str, Any]]) -> str:
 def plugins_cmd(
     as_json: bool = typer.Option(False, "--json", help="print JSON instead of a table"),
     kind: str | None = typer.Option(None, "--kind", help="only this component kind"),
+    details: bool = typer.Option(False, "--details", help="add each component's info(), "
+                                 "e.g. the learned models' parameter counts (imports torch)"),
 ) -> None:
     """List registered components and broken plugins.
 
@@ -42,7 +46,7 @@ def plugins_cmd(
     SEQLPD_TRACE_PLUGINS=1 logs hook calls (with -vv).
     """
     with user_errors():
-        report = plugins_report()
+        report = plugins_report(details)
     if kind is not None:
         report["components"] = [c for c in report["components"] if c["kind"] == kind]
     if as_json:
@@ -52,11 +56,13 @@ def plugins_cmd(
     from rich.table import Table
 
     table = Table(title="registered components", show_lines=True)
-    for col in ("kind", "name", "distribution", "version", "parameters (defaults)", "summary"):
+    cols = ["kind", "name", "distribution", "version", "parameters (defaults)", "summary"]
+    for col in cols + (["info"] if details else []):
         table.add_column(col)
     for c in report["components"]:
+        extra = [json.dumps(c.get("info", {}))] if details else []
         table.add_row(c["kind"], c["name"], c["distribution"], c["version"],
-                      _params_text(c["parameters"]), c["summary"])
+                      _params_text(c["parameters"]), c["summary"], *extra)
     console = Console()
     console.print(table)
     if report["broken"]:

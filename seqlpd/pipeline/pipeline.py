@@ -195,10 +195,24 @@ class Pipeline:
                                      strict=True))
             if self.cfg.runtime.plots:
                 self._plots(folder.path, dataset, descriptors, queries, matches, scores, ev, thr)
+                self._pose_plot(folder.path, dataset, closures or [])
             return folder.finish()
         except BaseException:
             folder.abandon()
             raise
+
+    def _pose_plot(self, path: Path, dataset: Dataset[Any], closures: list[Closure]) -> None:
+        verified = [c for c in closures if c.relative_pose is not None]
+        if not verified or dataset.poses is None:
+            return
+        from seqlpd.eval.poses import pose_errors
+
+        trans, rot = pose_errors(np.stack([np.asarray(c.relative_pose) for c in verified]),
+                                 np.array([c.query for c in verified]),
+                                 np.array([c.match for c in verified]), np.asarray(dataset.poses))
+        ev = self.cfg.evaluation
+        plots.plot_pose_errors(trans, rot, ev.pose_translation_m, ev.pose_rotation_deg,
+                               path / "pose_errors.png")
 
     def _plots(self, path: Path, dataset: Dataset[Any], descriptors: np.ndarray,
                queries: np.ndarray, matches: np.ndarray, scores: np.ndarray, ev: Evaluation,

@@ -75,3 +75,25 @@ def plot_trajectory(xy: np.ndarray, true_pairs: np.ndarray, tp: np.ndarray, fp: 
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_pose_errors(translation: np.ndarray, rotation: np.ndarray, tol_m: float,
+                     tol_deg: float, path: Path) -> None:
+    """Each verified closure's pose error against the ground truth, with the tolerances."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5, 4))
+    ok = (translation <= tol_m) & (rotation <= tol_deg)
+    ax.scatter(translation[ok], rotation[ok], s=8, color="tab:green", label="pose right")
+    ax.scatter(translation[~ok], rotation[~ok], s=8, color="tab:red", label="pose wrong")
+    ax.axvline(tol_m, color="0.4", lw=0.8, ls="--")
+    ax.axhline(tol_deg, color="0.4", lw=0.8, ls="--")
+    ax.set_xscale("symlog", linthresh=0.01)
+    ax.set_yscale("symlog", linthresh=0.01)
+    ax.set_xlabel("translation error [m]")
+    ax.set_ylabel("rotation error [deg]")
+    ax.set_title(f"{int(ok.sum())} of {ok.size} verified closures within "
+                 f"{tol_m:g} m / {tol_deg:g} deg", fontsize=9)
+    ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

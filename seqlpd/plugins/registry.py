@@ -57,15 +57,17 @@ class ComponentSpec:
         """One entry per parameter: name, type, default, required, constraints, description."""
         return param_table(self.cls.Params)
 
-    def to_dict(self) -> dict[str, Any]:
-        """A JSON-friendly view, as printed by ``seqlpd plugins --json``."""
+    def to_dict(self, details: bool = False) -> dict[str, Any]:
+        """A JSON-friendly view, as printed by ``seqlpd plugins --json``. ``details`` adds the
+        component's ``info()`` (e.g. a parameter count), which may import a heavy backend
+        such as torch; listing without it imports nothing a component needs to run."""
         out: dict[str, Any] = {"kind": self.kind, "name": self.name, "plugin": self.plugin,
                                "distribution": self.distribution, "version": self.version,
                                "class": f"{self.cls.__module__}.{self.cls.__qualname__}",
                                "summary": self.summary, "params": _jsonable(self.defaults()),
                                "parameters": self.parameters()}
-        info = getattr(self.cls, "info", None)
-        if callable(info):
+        info = self.cls.info if details else None
+        if info is not None:
             try:
                 extra = _jsonable(dict(info()))
             except TypeError:
