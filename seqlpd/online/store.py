@@ -5,8 +5,12 @@ save leaves the last committed save intact), and rows already written are never 
 saving a long drive costs only its new frames. After each save the WAL is checkpointed into
 the main file, which is then complete on its own and can be copied.
 
-Every array is stored as raw little-endian bytes with its dtype and shape, plus a CRC32 of the
-bytes; loading checks each checksum and SQLite's own ``quick_check``. Nothing is unpickled.
+Every stored field is under a CRC32: an entry's checksum covers its index, frame id,
+timestamp, descriptor, pose, points and their shape; an array's covers its name, dtype, shape
+and bytes; one checksum covers the whole meta table. Arrays are raw little-endian bytes.
+Loading reads everything inside one read transaction (a save running at the same time is
+either wholly seen or not at all), runs SQLite's ``quick_check`` and verifies every checksum.
+A file that is not a seqlpd map is refused by both ``load`` and ``save``. Nothing is unpickled.
 """
 
 from __future__ import annotations
@@ -24,6 +28,9 @@ import numpy as np
 from seqlpd.errors import DataError
 
 FORMAT_VERSION = 2
+#: The meta row that marks a file as a seqlpd map (checked before reading or writing).
+KIND = "seqlpd.LoopDetector map"
+_META_CRC = "meta_crc"
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS entries (
@@ -42,10 +49,40 @@ def _crc(*parts: bytes | None) -> int:
     return c
 
 
+def _entry_crc(idx: int, frame_id: int, ts: float | None, d: bytes, pb: bytes | None,
+               xb: bytes | None, shape: str | None) -> int:
+    head = json.dumps([idx, frame_id, ts, shape]).encode()
+    return _crc(head, d, b"P" if pb is not None else b"-", pb,
+                b"X" if xb is not None else b"-", xb)
+
+
+def _array_crc(name: str, dtype: str, shape: str, data: bytes) -> int:
+    return _crc(json.dumps([name, dtype, shape]).encode(), data)
+
+
+def _meta_crc(rows: dict[str, str]) -> int:
+    return _crc(json.dumps(sorted((k, v) for k, v in rows.items() if k != _META_CRC)).encode())
+
+
 @contextmanager
 def _connect(path: Path) -> Iterator[sqlite3.Connection]:
-    with closing(sqlite3.connect(str(path), isolation_level=None)) as con:
+    with closing(sqlite3.connect(str(path), isolation_level=None, timeout=30.0)) as con:
         yield con
+
+
+def _check_is_map(con: sqlite3.Connection, path: Path) -> None:
+    """Refuse a SQLite file made by another application (tables of its own, or a meta table
+    without seqlpd's marker)."""
+    tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+    if not tables:
+        return
+    if not {"meta", "entries", "arrays"} <= tables:
+        raise DataError(f"{path}: a SQLite file with other tables ({', '.join(sorted(tables))})"
+                        f", not a seqlpd map; choose another file name")
+    row = con.execute("SELECT value FROM meta WHERE key='kind'").fetchone()
+    if row is None or row[0] != json.dumps(KIND):
+        raise DataError(f"{path}: its meta table does not mark it as a seqlpd map; choose "
+                        f"another file name")
 
 
 def save_state(path: str | Path, state: dict[str, Any]) -> None:
@@ -59,6 +96,7 @@ def save_state(path: str | Path, state: dict[str, Any]) -> None:
     path = Path(path)
     try:
         with _connect(path) as con:
+            _check_is_map(con, path)
             con.execute("PRAGMA journal_mode=WAL")
             con.execute("PRAGMA synchronous=FULL")
             con.executescript(_SCHEMA)
@@ -80,18 +118,23 @@ def save_state(path: str | Path, state: dict[str, Any]) -> None:
                     pb = None if pose is None else np.ascontiguousarray(pose, "<f8").tobytes()
                     xb = None if pts is None else np.ascontiguousarray(pts, "<f4").tobytes()
                     shape = None if pts is None else json.dumps(list(np.shape(pts)))
-                    rows.append((idx, frame_id, ts, d, pb, xb, shape, _crc(d, pb, xb)))
+                    rows.append((idx, frame_id, ts, d, pb, xb, shape,
+                                 _entry_crc(idx, frame_id, ts, d, pb, xb, shape)))
                 con.executemany("INSERT INTO entries VALUES (?,?,?,?,?,?,?,?)", rows)
                 con.execute("DELETE FROM arrays")
                 for name, arr in state["arrays"].items():
                     a = np.ascontiguousarray(arr)
                     a = a.astype(a.dtype.newbyteorder("<"), copy=False)
                     b = a.tobytes()
+                    shape_s = json.dumps(list(a.shape))
                     con.execute("INSERT INTO arrays VALUES (?,?,?,?,?)",
-                                (name, a.dtype.str, json.dumps(list(a.shape)), b, _crc(b)))
-                meta = {**state["meta"], "format_version": FORMAT_VERSION}
-                con.executemany("INSERT OR REPLACE INTO meta VALUES (?, ?)",
-                                [(k, json.dumps(v, sort_keys=True)) for k, v in meta.items()])
+                                (name, a.dtype.str, shape_s, b,
+                                 _array_crc(name, a.dtype.str, shape_s, b)))
+                meta = {**state["meta"], "format_version": FORMAT_VERSION, "kind": KIND}
+                con.execute("DELETE FROM meta")
+                rows_m = {k: json.dumps(v, sort_keys=True) for k, v in meta.items()}
+                rows_m[_META_CRC] = json.dumps(_meta_crc(rows_m))
+                con.executemany("INSERT INTO meta VALUES (?, ?)", list(rows_m.items()))
                 con.execute("COMMIT")
             except BaseException:
                 con.execute("ROLLBACK")
@@ -108,40 +151,70 @@ def load_state(path: str | Path) -> dict[str, Any]:
         raise DataError(f"{path}: no such detector database")
     try:
         with _connect(path) as con:
-            check = con.execute("PRAGMA quick_check").fetchone()[0]
-            if check != "ok":
-                raise DataError(f"{path}: the detector database is corrupt ({check}); restore "
-                                f"a backup or rebuild the map")
-            meta = {k: json.loads(v) for k, v in con.execute("SELECT key, value FROM meta")}
-            version = meta.get("format_version")
-            if version != FORMAT_VERSION:
-                raise DataError(f"{path}: detector database format version {version!r}; this "
-                                f"seqlpd reads version {FORMAT_VERSION}")
-            arrays = {}
-            for name, dtype, shape, data, crc in con.execute("SELECT * FROM arrays"):
-                if _crc(data) != crc:
-                    raise DataError(f"{path}: checksum mismatch in array '{name}': the file is "
-                                    f"corrupt")
-                arrays[name] = np.frombuffer(data, dtype=np.dtype(dtype)).reshape(
-                    json.loads(shape)).copy()
-            entries = [_entry(path, row) for row in
-                       con.execute("SELECT * FROM entries ORDER BY idx")]
+            con.execute("BEGIN")  # one read transaction: a concurrent save is seen whole or not
+            try:
+                _check_is_map(con, path)
+                check = con.execute("PRAGMA quick_check").fetchone()[0]
+                if check != "ok":
+                    raise DataError(f"{path}: the detector database is corrupt ({check}); "
+                                    f"restore a backup or rebuild the map")
+                raw = dict(con.execute("SELECT key, value FROM meta").fetchall())
+                arrays_raw = con.execute("SELECT * FROM arrays").fetchall()
+                entries_raw = con.execute("SELECT * FROM entries ORDER BY idx").fetchall()
+            finally:
+                con.execute("COMMIT")
     except sqlite3.DatabaseError as exc:
         raise DataError(f"{path}: not a readable detector database ({exc}); the file may be "
                         f"truncated or corrupt") from exc
+    meta = _meta(path, raw)
+    version = meta.get("format_version")
+    if version != FORMAT_VERSION:
+        raise DataError(f"{path}: detector database format version {version!r}; this "
+                        f"seqlpd reads version {FORMAT_VERSION}")
+    arrays = dict(_array(path, row) for row in arrays_raw)
+    entries = [_entry(path, row) for row in entries_raw]
     for i, e in enumerate(entries):
         if e[0] != i:
             raise DataError(f"{path}: entry {i} is missing (found {e[0]}): the file is corrupt")
     return {"meta": meta, "arrays": arrays, "entries": entries}
 
 
+def _meta(path: Path, raw: dict[str, str]) -> dict[str, Any]:
+    try:
+        ok = json.loads(raw.get(_META_CRC, "null")) == _meta_crc(raw)
+        meta = {k: json.loads(v) for k, v in raw.items() if k != _META_CRC}
+    except (ValueError, TypeError) as exc:
+        raise DataError(f"{path}: the meta table is unreadable ({exc}): the file is "
+                        f"corrupt") from exc
+    if not ok:
+        raise DataError(f"{path}: checksum mismatch in the meta table (settings, components, "
+                        f"counters): the file is corrupt")
+    return meta
+
+
+def _array(path: Path, row: tuple[Any, ...]) -> tuple[str, np.ndarray]:
+    name, dtype, shape, data, crc = row
+    if not isinstance(data, bytes) or _array_crc(str(name), str(dtype), str(shape), data) != crc:
+        raise DataError(f"{path}: checksum mismatch in array '{name}': the file is corrupt")
+    try:
+        return str(name), np.frombuffer(data, dtype=np.dtype(dtype)).reshape(
+            json.loads(shape)).copy()
+    except (TypeError, ValueError) as exc:
+        raise DataError(f"{path}: array '{name}' is malformed ({exc}): the file is "
+                        f"corrupt") from exc
+
+
 def _entry(path: Path, row: tuple[Any, ...]) -> tuple[Any, ...]:
     idx, frame_id, ts, d, pb, xb, shape, crc = row
-    if _crc(d, pb, xb) != crc:
+    if not isinstance(d, bytes) or _entry_crc(idx, frame_id, ts, d, pb, xb, shape) != crc:
         raise DataError(f"{path}: checksum mismatch in entry {idx}: the file is corrupt")
-    desc = np.frombuffer(d, "<f4").astype(np.float32)
-    pose = None if pb is None else np.frombuffer(pb, "<f8").reshape(4, 4).copy()
-    pts = None if xb is None else np.frombuffer(xb, "<f4").reshape(json.loads(shape)).copy()
+    try:
+        desc = np.frombuffer(d, "<f4").astype(np.float32)
+        pose = None if pb is None else np.frombuffer(pb, "<f8").reshape(4, 4).copy()
+        pts = None if xb is None else np.frombuffer(xb, "<f4").reshape(json.loads(shape)).copy()
+    except (TypeError, ValueError) as exc:
+        raise DataError(f"{path}: entry {idx} is malformed ({exc}): the file is "
+                        f"corrupt") from exc
     return idx, frame_id, ts, desc, pose, pts
 
 
