@@ -46,7 +46,7 @@ def test_any_changed_field_is_a_data_error(saved: Path, sql: str) -> None:
     with sqlite3.connect(saved) as con:
         cur = con.execute(sql)
         assert cur.rowcount == 1, f"the test's change did not apply: {sql}"
-    with pytest.raises(DataError, match="corrupt|malformed"):
+    with pytest.raises(DataError, match=r"corrupt|malformed"):
         LoopDetector.load(saved)
 
 
@@ -80,9 +80,9 @@ def test_foreign_sqlite_file_is_refused(tmp_path: Path) -> None:
     before = other.read_bytes()
     det = detector()
     feed(det, stream(n_lap=10)[1])
-    with pytest.raises(DataError, match="not a seqlpd map|does not mark it"):
+    with pytest.raises(DataError, match=r"not a seqlpd map|does not mark it"):
         det.save(other)
-    with pytest.raises(DataError, match="not a seqlpd map|does not mark it"):
+    with pytest.raises(DataError, match=r"not a seqlpd map|does not mark it"):
         LoopDetector.load(other)
     with sqlite3.connect(other) as con:
         assert con.execute("SELECT COUNT(*) FROM meta").fetchone()[0] == 1
