@@ -12,17 +12,21 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import sys
 import time
 from collections.abc import Callable
 from functools import partial
+from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
 from scipy.spatial import cKDTree
 
 from seqlpd.descriptors.local_features import LPD_NET_FEATURES, local_features
-from seqlpd.nn.checkpoint import build_model
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common
 
 
 def median_ms(fn: Callable[[], object], repeats: int, warmup: int = 1) -> float:
@@ -49,10 +53,18 @@ def loop_features(pts: np.ndarray, k: int = 20) -> np.ndarray:
     return out
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    """Time local features, M2DP and the networks; print a table (writes no files)."""
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=15)
-    args = ap.parse_args()
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    if args.setup_only:
+        return
+    import torch
+
+    from seqlpd.nn.checkpoint import build_model
+
     torch.set_num_threads(os.cpu_count() or 1)
     print(f"machine: {os.cpu_count()} CPUs, torch {torch.__version__}, "
           f"{torch.get_num_threads()} torch threads; 4096-point clouds; medians in ms; "

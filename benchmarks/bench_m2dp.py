@@ -27,6 +27,10 @@ from threadpoolctl import threadpool_limits
 
 from seqlpd.descriptors.m2dp import M2DP
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common
+
 SCANS = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "kitti_scans" / "sequences"
 
 
@@ -62,10 +66,14 @@ def machine() -> str:
             f"numpy {np.__version__}, python {platform.python_version()}")
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    """Time both implementations on the same clouds and print a table (writes no files)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=15, help="timed calls per cloud and method")
-    args = parser.parse_args()
+    _common.add_setup_only(parser)
+    args = parser.parse_args(argv)
+    if args.setup_only:
+        return 0
     try:
         import m2dp as pypi_m2dp
     except ImportError:

@@ -41,6 +41,10 @@ from seqlpd.data.groundtruth import LoopGroundTruth, loop_ground_truth  # noqa: 
 from seqlpd.online import LoopDetector  # noqa: E402
 from seqlpd.plugins.registry import build  # noqa: E402
 
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+import _common  # noqa: E402
+
 KITTI08 = ROOT.parent / "shared" / "data" / "kitti_poses" / "08.txt"
 
 
@@ -175,7 +179,12 @@ def drive(name: str, frames: int) -> tuple[Any, int]:
     return ds, len(ds) if frames == 0 else min(frames, len(ds))
 
 
-def main() -> None:
+def raw_path(json_path: Path, drive: str, extent: float) -> Path:
+    """Where MapClosures' raw local-map output of one drive and extent is saved."""
+    return json_path.with_name(f"mapclosures_raw_{drive}_{extent:g}m.npz")
+
+
+def main(argv: list[str] | None = None) -> None:
     """Run both systems on each drive and print one table."""
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--drives", nargs="+", default=["demo", "kitti08"])
@@ -188,8 +197,17 @@ def main() -> None:
                     "variant that gives short drives enough local maps)")
     ap.add_argument("--skip-seqlpd", action="store_true")
     ap.add_argument("--min-gap", type=int, default=50)
-    ap.add_argument("--json", type=Path, default=ROOT / "benchmarks/results/mapclosures.json")
-    args = ap.parse_args()
+    ap.add_argument("--json", type=Path, default=None,
+                    help="rows; the raw MapClosures output goes beside it "
+                    "(default: benchmarks/results/mapclosures.json)")
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    args.json = _common.prepare_output(args.json or _common.RESULTS / "mapclosures.json")
+    for name in args.drives:
+        for extent in args.local_map_m:
+            _common.prepare_output(raw_path(args.json, name, extent))
+    if args.setup_only:
+        return
     import kiss_icp
     import map_closures
     import torch
@@ -208,7 +226,7 @@ def main() -> None:
             mc = run_mapclosures(ds, n, extent)
             mc_pairs = scan_pairs(mc, args.radius)
             # the raw local-map output, so the scan-pair conversion can be re-derived offline
-            np.savez_compressed(args.json.with_name(f"mapclosures_raw_{name}_{extent:g}m.npz"),
+            np.savez_compressed(raw_path(args.json, name, extent),
                                 odom=mc["odom"], origins=np.asarray(mc["origins"]),
                                 ranges=np.asarray(mc["ranges"]),
                                 closures=np.asarray([(a, b, k) for a, b, _, k in mc["closures"]]),

@@ -22,6 +22,9 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common
 
 from seqlpd.online import LoopDetector
 from seqlpd.plugins.registry import build
@@ -139,16 +142,20 @@ def run(descriptor: str, dataset: Any, frames: int, verifier: str, radius: float
     return out
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     """Parse arguments and run each descriptor."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--descriptors", nargs="+", default=["m2dp", "lpd_light"])
     ap.add_argument("--frames", type=int, default=0, help="0 = the whole drive")
     ap.add_argument("--verifier", default="gicp")
     ap.add_argument("--radius", type=float, default=4.0)
-    ap.add_argument("--json", type=Path, default=Path(__file__).resolve().parent
-                    / "results" / "online.json")
-    args = ap.parse_args()
+    ap.add_argument("--json", type=Path, default=None,
+                    help="default: benchmarks/results/online.json")
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    args.json = _common.prepare_output(args.json or _common.RESULTS / "online.json")
+    if args.setup_only:
+        return
     import torch
 
     from seqlpd.descriptors.learned import shipped_weights

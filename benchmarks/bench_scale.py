@@ -32,6 +32,10 @@ from seqlpd.clustering.kmeans_elbow import KMeansElbow  # noqa: E402
 from seqlpd.matching.coarse_to_fine import CoarseToFineIndex  # noqa: E402
 from tests.synthetic import clustered_descriptors  # noqa: E402
 
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+import _common  # noqa: E402
+
 
 def rss_mb() -> float:
     """Resident memory of this process in MiB (Linux)."""
@@ -165,7 +169,7 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     """Parse arguments, run every size, print a markdown table, save JSON and the plot."""
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[10_000, 100_000, 1_000_000])
@@ -181,10 +185,17 @@ def main() -> None:
     ap.add_argument("--max-kdtree", type=int, default=1_000_000)
     ap.add_argument("--kdtree-queries", type=int, default=20,
                     help="cKDTree queries at n >= 100k (it takes about as long as exhaustive)")
-    ap.add_argument("--json", type=Path, default=ROOT / "benchmarks/results/scale.json")
+    ap.add_argument("--json", type=Path, default=None,
+                    help="default: benchmarks/results/scale.json")
     ap.add_argument("--plot", type=Path, default=ROOT / "docs/img/scale_latency.png")
     ap.add_argument("--no-plot", action="store_true")
-    args = ap.parse_args()
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    args.json = _common.prepare_output(args.json or _common.RESULTS / "scale.json")
+    if not args.no_plot:
+        _common.prepare_output(args.plot)
+    if args.setup_only:
+        return
     import torch
 
     print(f"machine: {os.cpu_count()} CPUs, torch threads {torch.get_num_threads()}, numpy "

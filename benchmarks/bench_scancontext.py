@@ -10,11 +10,16 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_SCANS = REPO.parent / "shared" / "data" / "kitti_scans" / "sequences" / "00" / "velodyne"
@@ -66,14 +71,17 @@ def median_ms(fn: Callable[[], object], reps: int) -> float:
     return statistics.median(times)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     """Time describe, one distance, a 10-candidate distance and a whole match query."""
-    from seqlpd_scancontext import ScanContext, ScanContextMatcher, scan_context_distance
-
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--scan", type=Path, default=DEFAULT_SCANS / "000000.bin")
     ap.add_argument("--other", type=Path, default=DEFAULT_SCANS / "000005.bin")
-    args = ap.parse_args()
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    if args.setup_only:
+        return
+    from seqlpd_scancontext import ScanContext, ScanContextMatcher, scan_context_distance
+
     for path in (args.scan, args.other):
         if not path.exists():
             raise SystemExit(f"scan not found: {path} (real KITTI scans live in "

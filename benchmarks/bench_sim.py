@@ -9,15 +9,22 @@ caster does.
 
 from __future__ import annotations
 
+import argparse
 import os
 import platform
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 from seqlpd.sim import raycast
 from seqlpd.sim.build import render_all
 from seqlpd.sim.scene import build_scene
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common
 
 
 def _median_time(fn, repeats: int) -> float:  # type: ignore[no-untyped-def]
@@ -35,7 +42,13 @@ def _all_pairs(table, origin, yaw, tilt, elev, ncols):  # type: ignore[no-untype
     return np.repeat(np.arange(n), m), np.tile(np.arange(m), n)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    """Time world building and scans, with and without culling and workers (writes no files)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    if args.setup_only:
+        return
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
           f"numpy {np.__version__}")
     t = time.perf_counter()

@@ -26,6 +26,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import _common
 from verifier_criteria import parse_drive
 
 BASELINE = {"criterion": "all", "min_inlier_ratio": 0.5, "headings": 4}
@@ -60,15 +61,20 @@ def run_drive(spec: str, verifier_params: dict[str, Any], label: str) -> dict[st
             "wall_s": time.perf_counter() - t0}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    """Run each drive (and the baseline settings when asked); write one JSON file."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--drive", action="append", required=True, help="NAME:SEED (repeatable)")
     ap.add_argument("--baseline", action="store_true", help="also the previous settings")
-    ap.add_argument("--out", default="benchmarks/results/verification.json")
-    args = ap.parse_args()
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.with_suffix(".tmp").write_text("")  # fail now, not after the work, if unwritable
+    ap.add_argument("--out", type=Path, default=None,
+                    help="default: benchmarks/results/verification.json")
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    for spec in args.drive:
+        parse_drive(spec)  # a wrong spec fails now, not after the drives before it
+    out = _common.prepare_output(args.out or _common.RESULTS / "verification.json")
+    if args.setup_only:
+        return
     rows = []
     for spec in args.drive:
         rows.append(run_drive(spec, {}, "gicp (defaults)"))
@@ -78,7 +84,6 @@ def main() -> None:
             print(json.dumps(rows[-1]), flush=True)
     meta = {"machine": f"{platform.node()} {os.cpu_count()} CPUs", "python": sys.version.split()[0],
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
-    out.with_suffix(".tmp").unlink()
     out.write_text(json.dumps({"meta": meta, "runs": rows}, indent=2) + "\n")
 
 

@@ -1,17 +1,22 @@
 """Figure: a simulated VLP-16 scan beside the real one of ../shared/data/lidar_iris.
 
-Writes docs/img/sim_vs_real_vlp16.png and prints beam count, point count and range statistics
-for the real scan, the shown simulated scan and 20 simulated scans of the demo drive.
+Writes docs/img/sim_vs_real_vlp16.png (``--out``) and prints beam count, point count and range
+statistics for the real scan, the shown simulated scan and 20 simulated scans of the demo drive.
 
     python benchmarks/fig_sim_vs_real.py
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL = ROOT.parent / "shared" / "data" / "lidar_iris" / "16line.pcd"
@@ -35,7 +40,15 @@ def stats(name: str, pts: np.ndarray) -> dict[str, float]:
     return s
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    """Render the comparison figure and print the statistics; 1 if the real scan is missing."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=OUT, help=f"the figure (default: {OUT})")
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    out = _common.prepare_output(args.out)
+    if args.setup_only:
+        return 0
     if not REAL.is_file():
         print(f"real VLP-16 scan not found at {REAL}", file=sys.stderr)
         return 1
@@ -90,9 +103,8 @@ def main() -> int:
     ax[2].set_title("range histogram", fontsize=9)
     ax[2].legend()
     fig.tight_layout()
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(OUT, dpi=110)
-    print(f"wrote {OUT}")
+    fig.savefig(out, dpi=110)
+    print(f"wrote {out}")
     return 0
 
 

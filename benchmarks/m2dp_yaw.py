@@ -13,12 +13,17 @@ comparison.
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from seqlpd.descriptors.m2dp import M2DP
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common
 
 SCANS = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "kitti_scans" / "sequences"
 N_POINTS = 4096
@@ -50,7 +55,13 @@ def success_rate(queries: np.ndarray, database: np.ndarray, labels: list[tuple[s
     return hits / len(labels)
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    """Print the success rates per sign rule (writes no files); 2 if the scans are missing."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    if args.setup_only:
+        return 0
     if not SCANS.exists():
         print(f"real KITTI scans not found at {SCANS}", file=sys.stderr)
         return 2

@@ -9,12 +9,19 @@ recall at 100% precision and average precision per variant.
 
 from __future__ import annotations
 
+import argparse
 import copy
 import os
+import sys
+from pathlib import Path
 from typing import Any
 
 from seqlpd.config.loader import load_config
 from seqlpd.pipeline import Pipeline
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common
 
 VARIANTS: list[tuple[str, dict[str, Any], dict[str, Any]]] = [
     ("single frame, exhaustive", {"type": "single_frame"}, {"mode": "exhaustive"}),
@@ -40,8 +47,13 @@ VARIANTS: list[tuple[str, dict[str, Any], dict[str, Any]]] = [
 ]
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     """Run every variant for both M2DP sign rules and print a Markdown table."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    if args.setup_only:
+        return
     base = load_config("demo.yaml")[1]
     base["runtime"] = {"progress": False, "plots": False}
     dataset = Pipeline.from_config(base).open_dataset()

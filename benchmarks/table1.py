@@ -28,6 +28,7 @@ import json
 import logging
 import os
 import platform
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -42,6 +43,10 @@ from seqlpd.eval.place_recognition import (
 )
 from seqlpd.plugins.registry import build
 from seqlpd.training.data import PlaceSet, sim_places
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common
 
 
 def describe(name: str, params: dict[str, Any], places: PlaceSet) -> tuple[np.ndarray, float]:
@@ -118,7 +123,8 @@ def by_direction(places: PlaceSet, desc: np.ndarray) -> dict[str, float]:
             for k, v in hits.items()} | {f"queries_{k}": len(v) for k, v in hits.items()}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    """Describe the held-out places with every row's method and print both tables."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[300, 301, 302])
     ap.add_argument("--stride", type=float, default=5.0)
@@ -134,7 +140,11 @@ def main() -> None:
     ap.add_argument("--resample-seeds", type=int, nargs="+", default=[0, 1, 2],
                     help="seeds of the learned models' resampling; figures are their mean")
     ap.add_argument("--json", type=Path, default=None, help="also write the figures here")
-    args = ap.parse_args()
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    _common.prepare_output(args.json)
+    if args.setup_only:
+        return
     logging.basicConfig(level=logging.WARNING)
     import torch
 

@@ -31,6 +31,9 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common
 
 DRIVES = {"demo": {"route": "demo"},
           "kitti00": {"trajectory": "../shared/data/kitti_poses/00.txt"},
@@ -175,21 +178,29 @@ def analyse(paths: list[str]) -> None:
                 f"{best[3]:.3f}, {best[4]} accepted"))
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    """Collect one drive's candidate statistics, or analyse collected files."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--drive", help="NAME:SEED, e.g. demo:7 or kitti05:11")
     ap.add_argument("--config", default="demo.yaml")
     ap.add_argument("--top", type=int, default=3)
     ap.add_argument("--headings", type=int, default=12)
     ap.add_argument("--max-queries", type=int, default=450)
-    ap.add_argument("--out", default="benchmarks/results/verifier_criteria.jsonl")
+    ap.add_argument("--out", type=Path, default=None,
+                    help="default: benchmarks/results/verifier_criteria.jsonl")
     ap.add_argument("--analyse", nargs="*")
-    args = ap.parse_args()
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    if not args.analyse:
+        if not args.drive:
+            ap.error("--drive is required unless --analyse")
+        parse_drive(args.drive)  # a wrong spec fails now
+        args.out = _common.prepare_output(args.out or _common.RESULTS / "verifier_criteria.jsonl")
+    if args.setup_only:
+        return
     if args.analyse:
         analyse(args.analyse)
     else:
-        if not args.drive:
-            ap.error("--drive is required unless --analyse")
         collect(args)
 
 

@@ -39,10 +39,14 @@ VerifierSpec = str | dict[str, Any] | ComponentBlock | Verifier[Any] | None
 
 @dataclass(frozen=True)
 class SearchPolicy:
-    """How a query reaches its candidates: through ``top_clusters`` clusters, or all."""
+    """How a query reaches its candidates: through ``top_clusters`` clusters, through its
+    ``top_k`` nearest entries (``nearest``, each widened by ``spread`` rows), or all."""
 
     coarse_to_fine: bool
     top_clusters: int
+    nearest: bool = False
+    top_k: int = 50
+    spread: int = 2
 
 
 @dataclass
@@ -103,7 +107,8 @@ def component_block(component: Component[Any] | None) -> dict[str, Any] | None:
 def search_policy(cfg: PipelineConfig) -> SearchPolicy:
     """The search a config asks for (the schema guarantees a clusterer for coarse-to-fine)."""
     coarse = cfg.search.mode == "coarse_to_fine" and cfg.clusterer is not None
-    return SearchPolicy(coarse, cfg.search.top_clusters)
+    return SearchPolicy(coarse, cfg.search.top_clusters, cfg.search.mode == "nearest",
+                        cfg.search.top_k, cfg.search.spread)
 
 
 def recent_policy(matcher: Matcher[Any], online: OnlineParams) -> RecentPolicy:

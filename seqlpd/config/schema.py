@@ -21,10 +21,14 @@ class ComponentBlock(_Strict):
 
 
 class SearchConfig(_Strict):
-    """How a query reaches its candidates: through the clusters, or against everything."""
+    """How a query reaches its candidates: through the clusters, its nearest neighbours, or
+    against everything."""
 
-    mode: Literal["coarse_to_fine", "exhaustive"] = "coarse_to_fine"
+    mode: Literal["coarse_to_fine", "nearest", "exhaustive"] = "coarse_to_fine"
     top_clusters: int = Field(1, ge=1, description="clusters searched by the fine step")
+    top_k: int = Field(50, ge=1, description="nearest: entries proposed per query")
+    spread: int = Field(2, ge=0, description="nearest: rows added on either side of each "
+                        "proposed entry, for sequence matchers")
 
 
 class EvaluationConfig(_Strict):

@@ -42,6 +42,12 @@ class Dataset(Component[P]):
         return None if poses is None else np.asarray(poses)[:, :3, 3]
 
     @property
+    def descriptors(self) -> np.ndarray | None:
+        """``(N, D)`` global descriptors computed elsewhere, when the dataset carries them
+        (read by the ``precomputed`` descriptor); None for a dataset of scans."""
+        return None
+
+    @property
     def timestamps(self) -> np.ndarray | None:
         """``(N,)`` seconds, or None when unknown."""
         return None

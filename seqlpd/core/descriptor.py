@@ -27,12 +27,15 @@ class DescriptorExtractor(Component[P]):
     * ``invariances``: transformations of the cloud that leave the descriptor unchanged
       (names from :data:`KNOWN_INVARIANCES`);
     * :meth:`relative_yaw`: the yaw between two described scans, as a verifier's seed;
-    * :meth:`checkpoint_identity`: what learned state the descriptor loads.
+    * :meth:`checkpoint_identity`: what learned state the descriptor loads;
+    * :meth:`from_dataset`: descriptors taken from a dataset that carries them.
     """
 
     kind: ClassVar[str] = "descriptor"
     min_points: ClassVar[int] = 1
     invariances: ClassVar[tuple[str, ...]] = ()
+    describes_points: ClassVar[bool] = True
+    """False for an extractor that only takes descriptors from a dataset (``from_dataset``)."""
 
     @property
     @abstractmethod
@@ -65,6 +68,11 @@ class DescriptorExtractor(Component[P]):
         """The yaw (radians) of the relative pose that maps the query scan's points into the
         match scan's frame, estimated from their descriptors: a verifier's starting yaw.
         ``None`` when the descriptor cannot tell (the default)."""
+        return None
+
+    def from_dataset(self, dataset: Any) -> np.ndarray | None:
+        """Descriptors this extractor takes from the dataset instead of computing them from
+        its scans (``(N, dim)``), or None (the default: describe each frame's points)."""
         return None
 
     def checkpoint_identity(self) -> dict[str, Any] | None:

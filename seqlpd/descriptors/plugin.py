@@ -14,8 +14,10 @@ def register_descriptors(register: Register) -> None:
         PointNetVLADDescriptor,
     )
     from seqlpd.descriptors.m2dp import M2DP
+    from seqlpd.descriptors.precomputed import Precomputed
 
     register(M2DP)
+    register(Precomputed)
     register(PointNetVLADDescriptor)
     register(LPDLightDescriptor)
     register(LPDNetDescriptor)

@@ -27,6 +27,7 @@ from seqlpd.core.descriptor import DescriptorExtractor
 from seqlpd.core.matcher import Matcher
 from seqlpd.errors import InputError
 from seqlpd.export.common import check_pose
+from seqlpd.matching.nearest import nearest_candidates
 from seqlpd.online.clusters import IncrementalClusters
 from seqlpd.online.params import DetectorStats, OnlineClosure
 from seqlpd.online.snapshot import ClusterSnapshot, DetectorSnapshot, MapEntry
@@ -310,7 +311,7 @@ class LoopDetector:
         n = len(self.map)
         limit = self.recent.limit(i, n, timestamps=self.map.timestamps, query_time=ts,
                                   travelled=self.map.travelled, query_travelled=travelled)
-        cand = None if self.clusters is None else self.clusters.candidates(seq[-1], limit)
+        cand = self._coarse(seq[-1], limit)
         if limit == 0 or (cand is not None and cand.size == 0):
             return []
         if self._fitted != n:
@@ -331,6 +332,14 @@ class LoopDetector:
             self.closures.append(closure)
             self.stats.closures += 1
         return [closure]
+
+    def _coarse(self, query: np.ndarray, limit: int) -> np.ndarray | None:
+        if self.clusters is not None:
+            return self.clusters.candidates(query, limit)
+        s = self.assembly.search
+        if s.nearest:
+            return nearest_candidates(self.map.descriptors, query, limit, s.top_k, s.spread)
+        return None
 
     def _verify(self, candidates: Any, score: float, frame: int, desc: np.ndarray,
                 xyz: np.ndarray | None, record: bool) -> OnlineClosure | None:

@@ -97,6 +97,10 @@ class Pipeline:
         n, bs = len(dataset), self.cfg.runtime.batch_size
         if n == 0:
             raise DataError(f"dataset {dataset!r} has no frames")
+        given = self.descriptor.from_dataset(dataset)
+        if given is not None:
+            self.timer.add("describe", 0.0, n)
+            return given
         out = np.empty((n, self.descriptor.dim), dtype=np.float32)
         bar = tqdm(total=n, desc=f"describe ({self.descriptor.name})", unit="frame",
                    disable=not self.cfg.runtime.progress, leave=False)
@@ -133,7 +137,7 @@ class Pipeline:
         for i in tqdm(range(n), desc=f"match ({self.matcher.name})", unit="frame",
                       disable=not self.cfg.runtime.progress, leave=False):
             with self.timer.stage("coarse"):
-                cand = self.search.candidates(descriptors[i])
+                cand = self.search.candidates(descriptors[i], int(limits[i]))
             with self.timer.stage("fine"):
                 results.append(self.matcher.match(descriptors[max(0, i - w + 1):i + 1],
                                                   query_index=i, candidates=cand, k=k,

@@ -9,6 +9,7 @@ import numpy as np
 from seqlpd.assembly import SearchPolicy
 from seqlpd.core.clusterer import Clusterer
 from seqlpd.matching.coarse_to_fine import CoarseToFineIndex
+from seqlpd.matching.nearest import nearest_candidates
 from seqlpd.types import ClusterResult
 
 
@@ -20,7 +21,7 @@ class ExhaustiveSearch:
     def build(self, descriptors: np.ndarray, clusters: ClusterResult | None = None) -> None:
         """Nothing to build."""
 
-    def candidates(self, query: np.ndarray) -> np.ndarray | None:
+    def candidates(self, query: np.ndarray, limit: int) -> np.ndarray | None:
         """None means all entries."""
         return None
 
@@ -43,15 +44,37 @@ class CoarseToFineSearch:
         self.clusters = clusters if clusters is not None else self.clusterer.fit(descriptors)
         self.index = CoarseToFineIndex(descriptors, self.clusters, top_clusters=self.top_clusters)
 
-    def candidates(self, query: np.ndarray) -> np.ndarray | None:
-        """Members of the chosen clusters."""
+    def candidates(self, query: np.ndarray, limit: int) -> np.ndarray | None:
+        """Members of the chosen clusters (the matcher drops those at or past ``limit``)."""
         assert self.index is not None, "index the map first: CoarseToFineSearch.build"
         return self.index.candidates(query)
 
 
+class NearestSearch:
+    """Each query's ``top_k`` nearest allowed entries, widened by ``spread`` rows."""
+
+    clusters: ClusterResult | None = None
+
+    def __init__(self, top_k: int, spread: int) -> None:
+        self.top_k, self.spread = top_k, spread
+        self.db = np.zeros((0, 0), np.float32)
+        self.sq = np.zeros(0, np.float32)
+
+    def build(self, descriptors: np.ndarray, clusters: ClusterResult | None = None) -> None:
+        """Keep the descriptors and their squared norms."""
+        self.db = np.ascontiguousarray(descriptors, dtype=np.float32)
+        self.sq = np.einsum("ij,ij->i", self.db, self.db)
+
+    def candidates(self, query: np.ndarray, limit: int) -> np.ndarray | None:
+        """The nearest entries below ``limit``."""
+        return nearest_candidates(self.db, query, limit, self.top_k, self.spread, self.sq)
+
+
 def make_search(policy: SearchPolicy, clusterer: Clusterer[Any] | None
-                ) -> ExhaustiveSearch | CoarseToFineSearch:
+                ) -> ExhaustiveSearch | CoarseToFineSearch | NearestSearch:
     """The search strategy the assembly decided on."""
+    if policy.nearest:
+        return NearestSearch(policy.top_k, policy.spread)
     if not policy.coarse_to_fine or clusterer is None:
         return ExhaustiveSearch()
     return CoarseToFineSearch(clusterer, policy.top_clusters)

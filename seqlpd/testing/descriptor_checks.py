@@ -36,6 +36,8 @@ def descriptor_checks(ext: DescriptorExtractor,
                       factory: Callable[[], DescriptorExtractor]) -> list[CheckResult]:
     """Every descriptor check on ``ext``; ``factory`` builds a fresh, identical instance."""
     name = ext.name or type(ext).__name__
+    if not ext.describes_points:
+        return [precomputed_checks(ext, name)]
     cloud = street_cloud(4096, seed=0)
     others = [street_cloud(3000, seed=1), street_cloud(5000, seed=2)]
     declared = {str(s) for s in ext.invariances}
@@ -170,3 +172,16 @@ def descriptor_checks(ext: DescriptorExtractor,
     ]
     return [run_check(name, check, fn) for check, fn in checks]
 
+
+
+def precomputed_checks(ext: DescriptorExtractor, name: str) -> CheckResult:
+    """An extractor that describes no clouds must say so with an InputError."""
+
+    def refuses_clouds() -> Outcome:
+        try:
+            ext.describe([street_cloud(512, seed=0)])
+        except InputError as exc:
+            return "pass", f"describes no point clouds: {str(exc)[:70]}", None
+        raise AssertionError("describes_points is False, but describe() accepted a cloud")
+
+    return run_check(name, "refuses_clouds", refuses_clouds)

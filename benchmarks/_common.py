@@ -1,0 +1,59 @@
+"""What every benchmark script shares: where results go, and checking that they can go there.
+
+``benchmarks/results`` is ignored by git, so a fresh clone does not have it. Each script
+prepares every path it will write with :func:`prepare_output` right after parsing its
+arguments, so that a missing folder is created and an unwritable one fails at once, not after
+the benchmark has run. ``--setup-only`` (:func:`add_setup_only`) stops a script there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import errno
+import os
+from pathlib import Path
+from typing import overload
+
+RESULTS = Path(__file__).resolve().parent / "results"
+"""The default output folder. Scripts read it when ``main`` runs (``_common.RESULTS``), not
+when they are imported, so tests can point it elsewhere."""
+
+
+@overload
+def prepare_output(path: Path) -> Path: ...
+@overload
+def prepare_output(path: None) -> None: ...
+def prepare_output(path: Path | None) -> Path | None:
+    """Create the folder ``path`` will be written in and check that it can be written there.
+
+    A probe file next to ``path`` is created and removed again; ``path`` itself is left as it
+    is. ``None`` (an output the user did not ask for) is returned unchanged.
+
+    Raises:
+        SystemExit: naming ``path`` and the reason, when the folder cannot be created or
+            written to, when ``path`` is a folder, or when it is an existing read-only file.
+    """
+    if path is None:
+        return None
+    path = Path(path)
+    probe = path.with_name(path.name + ".probe")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.is_dir():
+            raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
+        if path.exists() and not os.access(path, os.W_OK):
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(path))
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        where = f" ({exc.filename})" if exc.filename else ""
+        reason = f"{exc.strerror}{where}" if exc.strerror else str(exc)
+        raise SystemExit(f"cannot write the output {path}: {reason}") from exc
+    return path
+
+
+def add_setup_only(ap: argparse.ArgumentParser) -> None:
+    """Add ``--setup-only``: parse the arguments and prepare the output folder, then exit."""
+    ap.add_argument("--setup-only", action="store_true",
+                    help="parse the arguments and prepare the output folder, then exit "
+                    "without running the benchmark")
