@@ -70,7 +70,7 @@ def test_bad_descriptor_files_are_named_errors(tmp_path: Path) -> None:
         Pipeline.from_config({**cfg, "dataset": {"type": "descriptor_file",
                                                  "params": {"path": str(text)}}}).run()
     wrong_dim = {**_cfg(path), "descriptor": {"type": "precomputed", "params": {"dim": 64}}}
-    with pytest.raises(InputError, match="params.dim is 64"):
+    with pytest.raises(InputError, match=r"params.dim is 64"):
         Pipeline.from_config(wrong_dim).run()
     with pytest.raises(ConfigError, match="unknown parameter"):
         Pipeline.from_config({**cfg, "descriptor": {"type": "precomputed",

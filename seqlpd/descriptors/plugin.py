@@ -8,6 +8,7 @@ from seqlpd.plugins.hookspecs import Register, hookimpl
 @hookimpl
 def register_descriptors(register: Register) -> None:
     """Register M2DP and the learned descriptors (whose torch import is deferred)."""
+    from seqlpd.descriptors.bev_polar import BEVPolar
     from seqlpd.descriptors.learned import (
         LPDLightDescriptor,
         LPDNetDescriptor,
@@ -17,6 +18,7 @@ def register_descriptors(register: Register) -> None:
     from seqlpd.descriptors.precomputed import Precomputed
 
     register(M2DP)
+    register(BEVPolar)
     register(Precomputed)
     register(PointNetVLADDescriptor)
     register(LPDLightDescriptor)

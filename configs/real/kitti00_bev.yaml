@@ -1,0 +1,23 @@
+# Real KITTI 00: BEV density images of every scan (BEVPlace's data), described by bev_polar
+# (ring-wise Fourier magnitudes of the polar density: yaw invariant) and matched by SeqSLAM
+# around each query's 50 nearest entries. Paths are relative to the repository root.
+name: kitti00_bev_seqslam
+dataset:
+  type: bev_images
+  params: {path: ../shared/data/real_kitti/bev/00}
+descriptor:
+  type: bev_polar
+  params: {weight: intensity}
+matcher:
+  type: seqslam
+  params: {ds: 10, vmin: 0.8, vmax: 1.2, vstep: 0.1, contrast_window: 0, min_length: 3,
+           exclude_recent: 50}
+search:
+  mode: nearest
+  top_k: 50
+  spread: 2
+evaluation:
+  radius: 4.0
+  min_gap_frames: 50
+runtime:
+  plots: false
