@@ -5,7 +5,11 @@ Each drive runs offline through ``configs/demo.yaml`` with ``verifier: gicp`` (i
 which verifies every query's best candidate exactly as the online detector does. A closure is
 right by pose when its relative pose lies within 1 m and 2 degrees of the ground truth's; pose
 recall is the share of loop frames (4 m, 50 frames back) with a pose-right closure.
-``--baseline`` adds the verifier as it was configured before (all points, 0.5, 4 headings).
+``--baseline`` adds the verifier as it was configured before (all points, 0.5, 4 headings);
+``--mapclosures`` adds MapClosures 2.2 (KISS-ICP odometry, 100 m local maps, as
+``bench_mapclosures.py`` runs it) scored the same way: each local-map closure becomes scan
+pairs, and each pair's relative pose is composed from MapClosures' estimate and the KISS-ICP
+poses, so it is judged by the same 1 m / 2 degree tolerance. ``--no-seqlpd`` runs only that.
 
     python benchmarks/bench_verification.py --drive demo:503 --drive kitti00:501 --drive kitti08:502
 """
@@ -61,11 +65,70 @@ def run_drive(spec: str, verifier_params: dict[str, Any], label: str) -> dict[st
             "wall_s": time.perf_counter() - t0}
 
 
+def scan_pair_closures(mc: dict[str, Any], radius: float) -> list[Any]:
+    """MapClosures' local-map closures as scan closures with their estimated relative pose
+    (query points into the match scan), composed from the closure's transform and the
+    KISS-ICP poses only (never the ground truth)."""
+    from seqlpd.types import Closure
+
+    out = []
+    odom, origins, ranges = mc["odom"], mc["origins"], mc["ranges"]
+    for ref, qry, pose, _ in mc["closures"]:
+        r0, r1 = ranges[ref]
+        q0, q1 = ranges[qry]
+        lr = np.linalg.inv(origins[ref]) @ odom[r0:r1]    # ref scans in the ref local map
+        lq = np.linalg.inv(origins[qry]) @ odom[q0:q1]    # query scans in the query map
+        ref_in_q = pose @ lr                               # ref scans in the query map
+        d = np.linalg.norm(lq[:, None, :2, 3] - ref_in_q[None, :, :2, 3], axis=2)
+        j = np.argmin(d, axis=1)
+        for a in np.flatnonzero(d[np.arange(len(lq)), j] <= radius):
+            q_i, r_i = q0 + a, r0 + j[a]
+            t_r_q = np.linalg.inv(ref_in_q[j[a]]) @ lq[a]  # query scan into the ref scan
+            if q_i > r_i:
+                out.append(Closure(int(q_i), int(r_i), 1.0, True, False, t_r_q))
+            else:
+                out.append(Closure(int(r_i), int(q_i), 1.0, True, False, np.linalg.inv(t_r_q)))
+    return out
+
+
+def run_mapclosures_drive(spec: str) -> dict[str, Any]:
+    """MapClosures on one drive, scored as the seqlpd rows are."""
+    from bench_mapclosures import run_mapclosures
+
+    from seqlpd.assembly import build_block
+    from seqlpd.data.groundtruth import loop_ground_truth
+    from seqlpd.eval.poses import pose_metrics
+
+    ds = build_block("dataset", parse_drive(spec))
+    t0 = time.perf_counter()
+    mc = run_mapclosures(ds, len(ds))
+    closures = scan_pair_closures(mc, 4.0)
+    poses = np.asarray(ds.poses)
+    gt = loop_ground_truth(poses, radius=4.0, min_gap_frames=50)
+    q = np.array([c.query for c in closures], np.int64)
+    m = np.array([c.match for c in closures], np.int64)
+    place_ok = gt.is_match(q, m) if len(q) else np.zeros(0, bool)
+    pose = pose_metrics(closures, poses, gt.query_has_loop, place_ok, translation_m=1.0,
+                        rotation_deg=2.0)
+    return {"drive": spec, "verifier": "MapClosures 2.2 (KISS-ICP odometry)",
+            "n_frames": len(ds), "n_loop_queries": gt.n_loop_frames,
+            "local_map_closures": len(mc["closures"]), "closures": len(closures),
+            "pose_precision": pose.get("pose_precision"), "pose_recall": pose.get("pose_recall"),
+            "place_precision": pose.get("place_precision"),
+            "translation_error_m": pose.get("translation_error_m"),
+            "rotation_error_deg": pose.get("rotation_error_deg"),
+            "ms_per_frame": {"median": float(np.median(mc["ms"])),
+                             "p95": float(np.percentile(mc["ms"], 95))},
+            "wall_s": time.perf_counter() - t0}
+
+
 def main(argv: list[str] | None = None) -> None:
     """Run each drive (and the baseline settings when asked); write one JSON file."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--drive", action="append", required=True, help="NAME:SEED (repeatable)")
     ap.add_argument("--baseline", action="store_true", help="also the previous settings")
+    ap.add_argument("--mapclosures", action="store_true", help="also MapClosures 2.2")
+    ap.add_argument("--no-seqlpd", action="store_true", help="skip the seqlpd rows")
     ap.add_argument("--out", type=Path, default=None,
                     help="default: benchmarks/results/verification.json")
     _common.add_setup_only(ap)
@@ -77,6 +140,11 @@ def main(argv: list[str] | None = None) -> None:
         return
     rows = []
     for spec in args.drive:
+        if args.mapclosures:
+            rows.append(run_mapclosures_drive(spec))
+            print(json.dumps(rows[-1]), flush=True)
+        if args.no_seqlpd:
+            continue
         rows.append(run_drive(spec, {}, "gicp (defaults)"))
         print(json.dumps(rows[-1]), flush=True)
         if args.baseline:

@@ -36,6 +36,7 @@ def run(name: str) -> dict[str, Any]:
     from seqlpd.pipeline import Pipeline
 
     pipe = Pipeline.from_config(ROOT / "configs" / "real" / f"{name}.yaml")
+    pipe.cfg.runtime.progress = False
     dataset = pipe.open_dataset()
     t0 = time.perf_counter()
     res = pipe.run(dataset)

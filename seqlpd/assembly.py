@@ -139,10 +139,12 @@ def assemble(source: ConfigSource, *, verifier: VerifierSpec = None,
     if settings.top_clusters is None:
         settings = settings.model_copy(update={"top_clusters": search.top_clusters})
     matcher: Matcher[Any] = build_block("matcher", cfg.matcher)
+    descriptor: DescriptorExtractor[Any] = build_block("descriptor", cfg.descriptor)
+    share_distance(descriptor, matcher)
     chosen = verifier if verifier is not None else cfg.verifier
     return Assembly(
         name=cfg.name,
-        descriptor=build_block("descriptor", cfg.descriptor),
+        descriptor=descriptor,
         matcher=matcher,
         clusterer=build_block("clusterer", cfg.clusterer)
         if search.coarse_to_fine and cfg.clusterer is not None else None,
@@ -161,6 +163,7 @@ def from_components(descriptor: DescriptorExtractor[Any], matcher: Matcher[Any],
                     **online: Any) -> Assembly:
     """An assembly of components built elsewhere (``config``: a resolved mapping to record)."""
     settings = online_settings({}, online)
+    share_distance(descriptor, matcher)
     top = settings.top_clusters or DEFAULT_TOP_CLUSTERS
     settings = settings.model_copy(update={"top_clusters": top})
     return Assembly(name=name, descriptor=descriptor, matcher=matcher, clusterer=clusterer,
@@ -182,6 +185,11 @@ def from_blocks(blocks: dict[str, Any], online: dict[str, Any],
         raise DataError(f"{source}: the saved database names no descriptor or no matcher")
     return from_components(parts["descriptor"], parts["matcher"], clusterer=parts["clusterer"],
                            verifier=parts["verifier"], config=config, **online)
+
+
+def share_distance(descriptor: DescriptorExtractor[Any], matcher: Matcher[Any]) -> None:
+    """A descriptor with its own distance hands it to the matcher, which then ranks by it."""
+    matcher.distance_fn = descriptor.distance if descriptor.has_own_distance else None
 
 
 def make_verifier(v: VerifierSpec) -> Verifier[Any] | None:

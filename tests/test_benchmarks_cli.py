@@ -29,6 +29,7 @@ RESULTS = "benchmarks/results"  # where _common.RESULTS points during a test, un
 CASES: dict[str, tuple[list[str], list[str]]] = {
     "bench_mapclosures": ([], [RESULTS]),
     "bench_online": ([], [RESULTS]),
+    "real_kitti": ([], [RESULTS]),
     "bench_scale": (["--plot", "{tmp}/plot/scale_latency.png"], [RESULTS, "plot"]),
     "bench_verification": (["--drive", "demo:1"], [RESULTS]),
     "verifier_criteria": (["--drive", "demo:1"], [RESULTS]),

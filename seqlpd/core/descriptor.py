@@ -28,7 +28,8 @@ class DescriptorExtractor(Component[P]):
       (names from :data:`KNOWN_INVARIANCES`);
     * :meth:`relative_yaw`: the yaw between two described scans, as a verifier's seed;
     * :meth:`checkpoint_identity`: what learned state the descriptor loads;
-    * :meth:`from_dataset`: descriptors taken from a dataset that carries them.
+    * :meth:`from_dataset`: descriptors taken from a dataset that carries them;
+    * :meth:`distance`: its own pairwise distance, which matchers then rank by.
     """
 
     kind: ClassVar[str] = "descriptor"
@@ -63,6 +64,20 @@ class DescriptorExtractor(Component[P]):
     def describe_one(self, cloud: np.ndarray) -> np.ndarray:
         """Describe a single ``(N, C)`` cloud; returns ``(dim,)``."""
         return self.describe([cloud])[0]
+
+    def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Pairwise distances ``(M, D) x (L, D) -> (M, L)``: L2, unless the descriptor has
+        its own (override it, e.g. Scan Context's column-shift distance); matchers rank by
+        it when ``has_own_distance``."""
+        a = np.asarray(a, dtype=np.float64)
+        b = np.asarray(b, dtype=np.float64)
+        d2 = (a * a).sum(1)[:, None] - 2.0 * a @ b.T + (b * b).sum(1)[None]
+        return np.sqrt(np.maximum(d2, 0.0))
+
+    @property
+    def has_own_distance(self) -> bool:
+        """Whether :meth:`distance` is the descriptor's own rather than L2."""
+        return type(self).distance is not DescriptorExtractor.distance
 
     def relative_yaw(self, query: np.ndarray, match: np.ndarray) -> float | None:
         """The yaw (radians) of the relative pose that maps the query scan's points into the

@@ -8,7 +8,7 @@ the subclass's ``_fit`` / ``_match``, and check what comes back.
 from __future__ import annotations
 
 from abc import abstractmethod
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
@@ -34,12 +34,27 @@ class Matcher(Component[P]):
     parameter through the same :class:`RecentPolicy`.
 
     Implement ``_fit(database)`` and ``_match(query, limit=, candidates=, k=)``.
+
+    Two optional inputs serve sequence matchers: ``travelled`` (metres travelled up to each
+    database entry, given to :meth:`fit`) and ``query_travelled`` (the same for the query
+    rows, given to :meth:`match`); inside ``_match`` they are ``self.travelled`` and
+    ``self.query_travelled``. A matcher that needs them says so with ``needs_travelled``.
+    ``distance_fn``, when set (by the assembly, from a descriptor with its own distance), is
+    the pairwise distance ``(M, D) x (L, D) -> (M, L)`` to rank by instead of L2.
     """
 
     kind: ClassVar[str] = "matcher"
     sequence_length: ClassVar[int] = 1
     n_db: int = 0
     """Entries in the fitted database."""
+    travelled: np.ndarray | None = None
+    query_travelled: np.ndarray | None = None
+    distance_fn: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+
+    @property
+    def needs_travelled(self) -> bool:
+        """Whether fit/match need metres travelled (a sequence defined in metres)."""
+        return False
 
     @property
     def window(self) -> int:
@@ -57,8 +72,8 @@ class Matcher(Component[P]):
         ``exclude_recent`` parameter if the matcher has one, else 0."""
         return int(getattr(self.params, "exclude_recent", 0))
 
-    def fit(self, database: np.ndarray) -> None:
-        """Index the ``(N, D)`` database (N may be 0)."""
+    def fit(self, database: np.ndarray, travelled: np.ndarray | None = None) -> None:
+        """Index the ``(N, D)`` database (N may be 0); ``travelled``: metres per entry."""
         db = np.asarray(database, dtype=np.float32)
         if db.ndim != 2 or (len(db) and db.shape[1] == 0):
             raise InputError(f"matcher '{self.name}': database must be (N, D) with non-empty "
@@ -71,13 +86,15 @@ class Matcher(Component[P]):
             rows = np.flatnonzero(~np.isfinite(db).all(axis=1))
             raise InputError(f"matcher '{self.name}': {rows.size} database descriptors "
                              f"contain NaN or inf (first at row {int(rows[0])})")
+        self.travelled = self._check_travelled(travelled, len(db), "database")
         self._fit(np.ascontiguousarray(db))
         self.n_db = len(db)
         self._dim = int(db.shape[1])
 
     def match(self, query: np.ndarray, *, query_index: int | None = None,
               candidates: np.ndarray | None = None, k: int = 1,
-              limit: int | None = None) -> MatchResult:
+              limit: int | None = None, query_travelled: np.ndarray | None = None
+              ) -> MatchResult:
         """Up to ``k`` candidates, best (lowest distance) first, and a decision score
         (higher is more confident; ``-inf`` when nothing may be matched)."""
         if k < 1:
@@ -91,7 +108,11 @@ class Matcher(Component[P]):
         cand = self._check_candidates(candidates, n, limit)
         if limit == 0 or (cand is not None and cand.size == 0):
             return MatchResult(qi, (), -np.inf)
-        found, score = self._match(q, limit=limit, candidates=cand, k=k)
+        self.query_travelled = self._check_travelled(query_travelled, len(q), "query")
+        try:
+            found, score = self._match(q, limit=limit, candidates=cand, k=k)
+        finally:
+            self.query_travelled = None
         out = tuple(found)
         self._check_result(out, limit, cand, k)
         return MatchResult(qi, out, float(score) if out else -np.inf)
@@ -106,6 +127,22 @@ class Matcher(Component[P]):
         """Rank entries ``< limit`` (and in ``candidates`` when given: sorted int64, all
         ``< limit``, non-empty) for a validated ``(L, D)`` query; return up to ``k``
         candidates best first and the decision score."""
+
+    def _check_travelled(self, travelled: np.ndarray | None, n: int, what: str
+                         ) -> np.ndarray | None:
+        if travelled is None:
+            if self.needs_travelled:
+                raise InputError(f"matcher '{self.name}' measures sequences in metres, so the "
+                                 f"{what} needs the metres travelled (give poses)")
+            return None
+        t = np.asarray(travelled, dtype=np.float64).ravel()
+        if t.shape != (n,):
+            raise InputError(f"matcher '{self.name}': {t.size} travelled distances for {n} "
+                             f"{what} rows")
+        if not np.isfinite(t).all() or (n > 1 and (np.diff(t) < 0).any()):
+            raise InputError(f"matcher '{self.name}': the {what}'s travelled distances must be "
+                             f"finite and non-decreasing (a pose missing?)")
+        return t
 
     def _check_query(self, query: Any) -> np.ndarray:
         q = np.asarray(query, dtype=np.float32)

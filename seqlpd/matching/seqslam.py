@@ -46,6 +46,12 @@ class SeqSLAMParams(Params):
                                           "excluded from the uniqueness test; None = ds")
     decision: Literal["enhanced", "raw", "margin"] = "enhanced"
     exclude_recent: int = Field(50, ge=0)
+    spacing: float | None = Field(None, gt=0, description="metres between the sequence's "
+                                  "steps (needs poses: one config serves any frame spacing, "
+                                  "and a stopped vehicle does not fill the window); None: "
+                                  "steps are frames")
+    max_frames: int = Field(200, ge=1, description="with spacing: recent frames handed to "
+                            "the matcher, at most (the window in frames)")
 
     @model_validator(mode="after")
     def _check(self) -> SeqSLAMParams:
@@ -63,8 +69,14 @@ class SeqSLAM(Matcher[SeqSLAMParams]):
 
     @property
     def window(self) -> int:
-        """The query sequence length ``ds``."""
-        return self.params.ds
+        """The query sequence length: ``ds`` frames, or with ``spacing`` at most
+        ``max_frames`` recent frames (the steps are picked from them by distance)."""
+        return self.params.ds if self.params.spacing is None else self.params.max_frames
+
+    @property
+    def needs_travelled(self) -> bool:
+        """True when the sequence is measured in metres (``spacing`` set)."""
+        return self.params.spacing is not None
 
     def velocities(self) -> np.ndarray:
         """The signed velocities searched."""
@@ -81,14 +93,16 @@ class SeqSLAM(Matcher[SeqSLAMParams]):
                k: int) -> tuple[tuple[Candidate, ...], float]:
         """Score trajectories ending at every allowed candidate row; best first."""
         p = self.params
-        q = query[-p.ds:]
         cand = np.arange(limit) if candidates is None else candidates
-        t_len = q.shape[0]
         vel = self.velocities()
-        steps = np.arange(t_len - 1, -1, -1)  # steps back from the newest query frame
-        offsets = np.rint(vel[:, None] * steps[None, :]).astype(np.int64)  # (V, T)
-        idx = cand[:, None, None] - offsets[None]  # (C, V, T)
-        valid = (idx >= 0) & (idx < limit)
+        if p.spacing is None:
+            q = query[-p.ds:]
+            steps = np.arange(q.shape[0] - 1, -1, -1)  # steps back from the newest frame
+            offsets = np.rint(vel[:, None] * steps[None, :]).astype(np.int64)  # (V, T)
+            idx = cand[:, None, None] - offsets[None]  # (C, V, T)
+            valid = (idx >= 0) & (idx < limit)
+        else:
+            q, idx, valid = self._metre_trajectories(query, cand, vel, limit)
         if not valid.any():
             return (), -np.inf
         enhanced, raw = self._differences(q, np.where(valid, idx, 0), valid, limit)
@@ -106,6 +120,31 @@ class SeqSLAM(Matcher[SeqSLAMParams]):
         score = self._decision(cand, cand_value, b, raw[b, best_v[b]], valid[b, best_v[b]])
         return cands, score
 
+    def _metre_trajectories(self, query: np.ndarray, cand: np.ndarray, vel: np.ndarray,
+                            limit: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Query steps ``spacing`` metres apart and, for each candidate and velocity, the
+        database entry nearest each step's distance along the map (``(C, V, T)``)."""
+        p = self.params
+        assert p.spacing is not None and self.travelled is not None
+        qt = self.query_travelled
+        assert qt is not None
+        back = np.arange(p.ds - 1, -1, -1) * p.spacing  # metres back, oldest step first
+        targets = qt[-1] - back
+        keep = targets >= qt[0] - 0.5 * p.spacing  # steps inside the given history
+        q_rows = np.clip(np.searchsorted(qt, targets[keep]), 0, len(qt) - 1)
+        near = np.abs(qt[q_rows] - targets[keep]) <= 0.5 * p.spacing
+        q_rows = q_rows[near]
+        back = back[keep][near]
+        dt = self.travelled[:limit]
+        want = dt[cand][:, None, None] - vel[None, :, None] * back[None, None, :]  # (C, V, T)
+        idx = np.clip(np.searchsorted(dt, want), 0, max(limit - 1, 0))
+        prev = np.clip(idx - 1, 0, max(limit - 1, 0))
+        idx = np.where(np.abs(dt[prev] - want) < np.abs(dt[idx] - want), prev, idx)
+        valid = np.abs(dt[idx] - want) <= 0.5 * p.spacing * np.maximum(np.abs(vel), 1.0
+                                                                          )[None, :, None]
+        idx[:, :, -1], valid[:, :, -1] = cand[:, None], True  # the trajectory ends at c
+        return query[q_rows], idx, valid
+
     def _differences(self, q: np.ndarray, idx: np.ndarray, valid: np.ndarray,
                      limit: int) -> tuple[np.ndarray, np.ndarray]:
         """Enhanced and raw differences at every trajectory point, ``(C, V, T)`` each."""
@@ -113,9 +152,12 @@ class SeqSLAM(Matcher[SeqSLAMParams]):
         rows = np.unique(idx[valid])
         span = np.arange(-h, h + 1)
         need = np.unique(np.clip(rows[:, None] + span[None], 0, limit - 1))
-        q_sq = np.einsum("ij,ij->i", q, q)
-        d2 = self.db_sq[need, None] - 2.0 * (self.db[need] @ q.T) + q_sq[None]
-        dist = np.sqrt(np.maximum(d2, 0.0))  # (len(need), T)
+        if self.distance_fn is not None:
+            dist = np.asarray(self.distance_fn(self.db[need], q), dtype=np.float64)
+        else:
+            q_sq = np.einsum("ij,ij->i", q, q)
+            d2 = self.db_sq[need, None] - 2.0 * (self.db[need] @ q.T) + q_sq[None]
+            dist = np.sqrt(np.maximum(d2, 0.0))  # (len(need), T)
         at_rows = dist[np.searchsorted(need, rows)]
         if h > 0:
             win = rows[:, None] + span[None]

@@ -36,7 +36,12 @@ class SingleFrame(Matcher[SingleFrameParams]):
                k: int) -> tuple[tuple[Candidate, ...], float]:
         """Rank allowed database entries by L2 distance to the newest query descriptor."""
         q = query[-1]
-        if candidates is not None:
+        if self.distance_fn is not None:  # the descriptor's own distance: no tree
+            idx = np.arange(limit) if candidates is None else candidates
+            d = np.asarray(self.distance_fn(self.db[idx], q[None]))[:, 0]
+            order = np.argsort(d, kind="stable")[:k]
+            idx, dist = idx[order], d[order]
+        elif candidates is not None:
             d = np.linalg.norm(self.db[candidates] - q, axis=1)
             order = np.argsort(d, kind="stable")[:k]
             idx, dist = candidates[order], d[order]

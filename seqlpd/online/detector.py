@@ -270,8 +270,10 @@ class LoopDetector:
                              f"frames must arrive in time order")
         if pose is not None:
             pose = check_pose(pose, what=f"pose of frame {self.stats.frames}")
-        elif self.recent.needs_travelled:
-            raise InputError("exclude_metres is set, so every frame needs a pose")
+        elif self.recent.needs_travelled or self.matcher.needs_travelled:
+            why = "exclude_metres is set" if self.recent.needs_travelled else \
+                f"matcher '{self.matcher.name}' measures sequences in metres"
+            raise InputError(f"{why}, so every frame needs a pose")
         return ts, pose
 
     def _next_frame(self, ts: float | None, n_bad: int) -> int:
@@ -314,11 +316,18 @@ class LoopDetector:
         cand = self._coarse(seq[-1], limit)
         if limit == 0 or (cand is not None and cand.size == 0):
             return []
+        metres = self.matcher.needs_travelled
         if self._fitted != n:
-            self.matcher.fit(self.map.descriptors)
+            self.matcher.fit(self.map.descriptors,
+                             travelled=self.map.travelled if metres else None)
             self._fitted = n
+        q_travelled = None
+        if metres:
+            q_travelled = self.map.travelled[i - len(seq) + 1:i + 1] if i < n else \
+                np.append(self.map.travelled[n - len(seq) + 1:n],
+                          np.nan if travelled is None else travelled)
         res = self.matcher.match(seq, query_index=i, candidates=cand, k=p.verify_top,
-                                 limit=limit)
+                                 limit=limit, query_travelled=q_travelled)
         if res.best is None:
             return []
         if p.threshold is not None and res.score < p.threshold:

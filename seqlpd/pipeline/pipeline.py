@@ -21,7 +21,7 @@ from seqlpd.core.dataset import Dataset
 from seqlpd.core.descriptor import DescriptorExtractor
 from seqlpd.core.matcher import Matcher
 from seqlpd.core.recent import travelled_distance
-from seqlpd.errors import DataError
+from seqlpd.errors import DataError, InputError
 from seqlpd.pipeline import plots
 from seqlpd.pipeline.evaluation import Evaluation, make_evaluator
 from seqlpd.pipeline.search import make_search
@@ -82,7 +82,7 @@ class Pipeline:
         dataset = dataset if dataset is not None else self.open_dataset()
         if descriptors is None:
             descriptors = self.describe(dataset)
-        self.build_index(descriptors, clusters)
+        self.build_index(descriptors, clusters, dataset)
         results = self.match_all(descriptors, dataset)
         results, closures = self.verification.apply(dataset, descriptors, results, self.timer)
         evaluation = self.evaluate(dataset, results, closures)
@@ -115,14 +115,15 @@ class Pipeline:
         self.timer.add("describe", float(np.sum(per_batch)), n)
         return out
 
-    def build_index(self, descriptors: np.ndarray, clusters: ClusterResult | None = None
-                    ) -> None:
+    def build_index(self, descriptors: np.ndarray, clusters: ClusterResult | None = None,
+                    dataset: Dataset[Any] | None = None) -> None:
         """Cluster the map (when coarse-to-fine; ``clusters`` reuses a clustering of these
         descriptors) and index it for the matcher."""
         with self.timer.stage("cluster"):
             self.search.build(descriptors, clusters)
         with self.timer.stage("index"):
-            self.matcher.fit(descriptors)
+            self.matcher.fit(descriptors, travelled=self.travelled(dataset)
+                             if self.matcher.needs_travelled else None)
 
     def match_all(self, descriptors: np.ndarray, dataset: Dataset[Any] | None = None
                   ) -> list[MatchResult]:
@@ -133,16 +134,27 @@ class Pipeline:
         w, n = self.matcher.window, len(descriptors)
         k = self.verification.candidates_per_query
         limits = self.recent_limits(n, dataset)
+        travelled = self.travelled(dataset) if self.matcher.needs_travelled else None
         results = []
         for i in tqdm(range(n), desc=f"match ({self.matcher.name})", unit="frame",
                       disable=not self.cfg.runtime.progress, leave=False):
             with self.timer.stage("coarse"):
                 cand = self.search.candidates(descriptors[i], int(limits[i]))
             with self.timer.stage("fine"):
-                results.append(self.matcher.match(descriptors[max(0, i - w + 1):i + 1],
-                                                  query_index=i, candidates=cand, k=k,
-                                                  limit=int(limits[i])))
+                lo = max(0, i - w + 1)
+                results.append(self.matcher.match(
+                    descriptors[lo:i + 1], query_index=i, candidates=cand, k=k,
+                    limit=int(limits[i]),
+                    query_travelled=None if travelled is None else travelled[lo:i + 1]))
         return results
+
+    def travelled(self, dataset: Dataset[Any] | None) -> np.ndarray:
+        """Metres travelled up to each frame, from the dataset's poses (or positions)."""
+        positions = None if dataset is None else dataset.positions
+        if positions is None:
+            raise InputError(f"matcher '{self.matcher.name}' measures sequences in metres "
+                             f"(spacing), so the dataset needs poses; this one has none")
+        return travelled_distance(np.asarray(positions))
 
     def recent_limits(self, n: int, dataset: Dataset[Any] | None) -> np.ndarray:
         """For each of ``n`` frames, how many leading frames it may match."""
@@ -167,6 +179,8 @@ class Pipeline:
         evaluation = make_evaluator(dataset, self.cfg.evaluation).evaluate(
             queries, matches, scores, closures or [])
         evaluation.metrics["timing_ms"] = self.timer.summary()
+        evaluation.metrics["sequence_units"] = "metres" if self.matcher.needs_travelled \
+            else "frames"
         info = self.search.clusters
         if info is not None:
             evaluation.metrics["clusters"] = {"k": info.n_clusters, **_plain(info.info)}

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import ClassVar, Literal
 
 import numpy as np
+from pydantic import Field
 
 from seqlpd.core.component import Params
 from seqlpd.core.dataset import Dataset
@@ -22,6 +23,8 @@ class SimDatasetParams(Params):
     trajectory: str | None = None
     """A KITTI camera poses file to drive along (implies route 'kitti')."""
     sensor: Literal["vlp16", "hdl64"] = "vlp16"
+    stride: int = Field(1, ge=1, description="use every stride-th scan of the drive (3: about "
+                        "3 m per frame instead of 1 m)")
 
 
 class SimDataset(Dataset[SimDatasetParams]):
@@ -40,20 +43,24 @@ class SimDataset(Dataset[SimDatasetParams]):
         self._reader = KittiOdometry(path=str(self.folder))
 
     def __len__(self) -> int:
-        return len(self._reader)
+        return -(-len(self._reader) // self.params.stride)
 
     def __getitem__(self, index: int) -> Frame:
-        return self._reader[index]
+        i = range(len(self))[index]
+        f = self._reader[i * self.params.stride]
+        return Frame(i, f.points, f.timestamp, f.pose)
 
     @property
     def poses(self) -> np.ndarray | None:
         """LiDAR-frame poses, as recovered by the KITTI reader."""
-        return self._reader.poses
+        poses = self._reader.poses
+        return None if poses is None else poses[::self.params.stride]
 
     @property
     def timestamps(self) -> np.ndarray | None:
-        """Seconds, 10 Hz."""
-        return self._reader.timestamps
+        """Seconds, 10 Hz (times ``stride``)."""
+        t = self._reader.timestamps
+        return None if t is None else t[::self.params.stride]
 
 
 @hookimpl
