@@ -54,3 +54,48 @@ def test_save_with_a_pending_clustering_then_continue(tmp_path: Path) -> None:
         rest = feed(resumed, desc, start=stop)
         resumed.close()
         assert as_tuples(first + rest) == expected, stop
+
+
+def test_a_frame_that_fails_leaves_the_map_as_it_was() -> None:
+    """All-or-nothing insert: an error inside the search or verification of a frame undoes
+    its insertion, and the stream goes on as if the frame had never come."""
+    import numpy as np
+    import pytest
+
+    from seqlpd.core.component import Params
+    from seqlpd.core.verifier import Verification, Verifier
+
+    class Flaky(Verifier[Params]):
+        name = "flaky"
+        fail = False
+
+        def verify(self, query_points: np.ndarray, match_points: np.ndarray,
+                   initial_yaw: float | None = None) -> Verification:
+            if self.fail:
+                raise RuntimeError("registration backend crashed")
+            return Verification(True, np.eye(4), 1.0)
+
+    _, desc = stream(n_lap=60)
+    pts = np.random.default_rng(0).normal(size=(200, 3)).astype(np.float32)
+    flaky = Flaky()
+    det = LoopDetector.from_config(config(clusters=True), verifier=flaky,
+                                   min_cluster_frames=50, recluster_every=50,
+                                   recluster="sync")
+    ref = LoopDetector.from_config(config(clusters=True), verifier=Flaky(),
+                                   min_cluster_frames=50, recluster_every=50,
+                                   recluster="sync")
+    for i in range(150):
+        det.add_descriptor(desc[i], timestamp=0.1 * i, points=pts)
+        ref.add_descriptor(desc[i], timestamp=0.1 * i, points=pts)
+    n, stats, closures = len(det), vars(det.stats).copy(), len(det.closures)
+    labels = det.clusters.state.labels.copy()  # type: ignore[union-attr]
+    flaky.fail = True
+    with pytest.raises(RuntimeError, match="crashed"):
+        det.add_descriptor(desc[150], timestamp=15.0, points=pts)
+    assert len(det) == n and vars(det.stats) == stats and len(det.closures) == closures
+    np.testing.assert_array_equal(det.clusters.state.labels, labels)  # type: ignore[union-attr]
+    flaky.fail = False
+    for i in range(150, len(desc)):
+        det.add_descriptor(desc[i], timestamp=0.1 * i, points=pts)
+        ref.add_descriptor(desc[i], timestamp=0.1 * i, points=pts)
+    assert as_tuples(det.closures) == as_tuples(ref.closures)

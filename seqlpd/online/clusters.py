@@ -178,6 +178,17 @@ class IncrementalClusters:
         s.labels = np.append(s.labels, k)
         return k
 
+    def undo_assign(self, index: int) -> None:
+        """Forget the label of entry ``index`` (and the cluster it opened, if it did)."""
+        s = self.state
+        if s is None or len(s.labels) <= index:
+            return
+        s.labels = s.labels[:index]
+        opened = s.key_index >= index
+        if opened.any():
+            keep = ~opened
+            s.centres, s.keys, s.key_index = s.centres[keep], s.keys[keep], s.key_index[keep]
+
     def candidates(self, query: np.ndarray, limit: int) -> np.ndarray | None:
         """Entries below ``limit`` in the clusters nearest ``query``; None = search all."""
         s = self.state

@@ -292,16 +292,27 @@ class LoopDetector:
         with self._lock:
             if ts is not None and self._last_ts is not None and ts < self._last_ts:
                 raise InputError(f"timestamp {ts} goes backwards (previous: {self._last_ts})")
+            before = (DetectorStats(**vars(self.stats)), self._last_ts, len(self.closures))
             frame = self._next_frame(ts, n_bad)
             kept = None if xyz is None or self.params.keep_points == 0 else \
                 stride_points(xyz, self.params.keep_points, self.params.keep_voxel)
             i = self.map.append(desc, frame, ts, pose, kept)
-            self.stats.inserted += 1
-            if self.clusters is not None:
-                self.clusters.assign(desc, i)
-            seq = self.map.descriptors[max(0, i - self.matcher.window + 1):i + 1]
-            out = self._search(seq, i, frame, ts, float(self.map.travelled[i]), xyz,
-                               record=True)
+            try:
+                self.stats.inserted += 1
+                if self.clusters is not None:
+                    self.clusters.assign(desc, i)
+                seq = self.map.descriptors[max(0, i - self.matcher.window + 1):i + 1]
+                out = self._search(seq, i, frame, ts, float(self.map.travelled[i]), xyz,
+                                   record=True)
+            except BaseException:
+                # all or nothing: a frame that fails leaves the map as it was
+                self.map.truncate(i)
+                if self.clusters is not None:
+                    self.clusters.undo_assign(i)
+                self.stats, self._last_ts = before[0], before[1]
+                del self.closures[before[2]:]
+                self._fitted = -1
+                raise
             if self.clusters is not None:
                 self.clusters.step(self.map.descriptors)
             return out

@@ -65,6 +65,14 @@ class MapState:
         self._n += 1
         return i
 
+    def truncate(self, n: int) -> None:
+        """Forget every entry from index ``n`` on (undoing an insert that failed)."""
+        if not 0 <= n <= self._n:
+            raise ValueError(f"cannot truncate a map of {self._n} entries to {n}")
+        self._n = n
+        del self.poses[n:]
+        del self.points[n:]
+
     def travelled_to(self, pose: np.ndarray | None) -> float:
         """Metres travelled up to a new entry at ``pose`` (NaN without poses)."""
         if pose is None:
