@@ -138,7 +138,7 @@ def test_recent_frames_are_excluded() -> None:
 
 def test_bad_input_is_rejected_with_the_expected_shape() -> None:
     m = ScanContextMatcher()
-    with pytest.raises(InputError, match=r"expected \(N, 1200\)"):
+    with pytest.raises(InputError, match=r"dimension 192, this matcher needs 1200"):
         m.fit(np.zeros((5, 192), dtype=np.float32))
     with pytest.raises(ConfigError, match="num_rings"):
         ScanContext(num_rings=0)
@@ -174,3 +174,21 @@ def test_example_pipeline_config_validates_with_the_plugin_components() -> None:
     assert resolved["matcher"]["type"] == "scancontext"
     assert resolved["dataset"]["type"] == "sim"  # inherited from the built-in demo.yaml
     assert cfg is not None
+
+
+def test_seqslam_ranks_by_the_column_shift_distance() -> None:
+    """The descriptor's own distance reaches the sequence matcher through the assembly."""
+    from seqlpd.assembly import from_components
+    from seqlpd.plugins.registry import build
+
+    desc = ScanContext()
+    a = from_components(desc, build("matcher", "seqslam", ds=3, exclude_recent=5))
+    assert desc.has_own_distance and a.matcher.distance_fn is not None
+    rng = np.random.default_rng(0)
+    db = rng.random((30, desc.dim)).astype(np.float32)
+    turned = np.roll(db.reshape(-1, 20, 60), 17, axis=2).reshape(30, -1)  # same places, turned
+    d = desc.distance(db[:4], turned[:2])
+    assert d.shape == (4, 2) and d[0, 0] < 1e-5 and d[1, 1] < 1e-5 and d[2, 0] > 0.05
+    a.matcher.fit(np.vstack([db, turned[10:13]]))
+    res = a.matcher.match(turned[10:13], query_index=32, k=1)
+    assert res.best is not None and res.best.index == 12

@@ -77,6 +77,18 @@ class ScanContext(DescriptorExtractor[ScanContextParams]):
         """``(num_rings, num_sectors)``: how to reshape one descriptor."""
         return self.params.num_rings, self.params.num_sectors
 
+    def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Scan Context's own distance, ``(M, R*S) x (L, R*S) -> (M, L)``: 1 minus the mean
+        column cosine similarity at the best circular column shift, so sequence matchers
+        (SeqSLAM) and the single-frame matcher rank by it instead of L2."""
+        from seqlpd_scancontext.matcher import _unit_columns, shift_distances
+
+        r, s = self.shape
+        units, valid = _unit_columns(np.asarray(a, dtype=np.float32).reshape(-1, r, s))
+        cols = [shift_distances(q.reshape(r, s), units, valid)[0]
+                for q in np.asarray(b, dtype=np.float32)]
+        return np.stack(cols, axis=1) if cols else np.zeros((len(units), 0))
+
     def relative_yaw(self, query: np.ndarray, match: np.ndarray) -> float | None:
         """The yaw (radians) mapping the query scan into the match scan's frame, from the best
         column shift between the two matrices (a verifier's starting yaw)."""
