@@ -125,7 +125,8 @@ def test_listing_plugins_does_not_import_torch() -> None:
 
     code = ("import sys; from typer.testing import CliRunner; from seqlpd.cli.main import app; "
             "r = CliRunner().invoke(app, ['plugins', '--json']); assert r.exit_code == 0, "
-            "r.output; print('torch' in sys.modules, 'sklearn' in sys.modules)")
+            "r.output; print('torch' in sys.modules, 'sklearn' in sys.modules, "
+            "'scipy.spatial' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
-    assert out.stdout.split() == ["False", "False"], out.stdout + out.stderr
+    assert out.stdout.split() == ["False", "False", "False"], out.stdout + out.stderr

@@ -8,11 +8,10 @@ scored against every preselected candidate with one matrix product, not a loop.
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from pydantic import Field
-from scipy.spatial import cKDTree
 
 from seqlpd import Candidate, InputError, Matcher, Params
 
@@ -90,7 +89,7 @@ class ScanContextMatcher(Matcher[ScanContextMatcherParams]):
         self._units = np.zeros((0, r, s), dtype=np.float32)
         self._valid = np.zeros((0, s), dtype=bool)
         self._keys = np.zeros((0, r), dtype=np.float32)
-        self._tree: cKDTree | None = None
+        self._tree: Any = None  # a scipy cKDTree once fitted (imported then: listing stays light)
 
     @property
     def expected_dim(self) -> int:
@@ -114,6 +113,8 @@ class ScanContextMatcher(Matcher[ScanContextMatcherParams]):
         mats = database.reshape(-1, r, s)
         self._units, self._valid = _unit_columns(mats)
         self._keys = mats.mean(axis=2)
+        from scipy.spatial import cKDTree
+
         self._tree = cKDTree(self._keys) if len(database) else None
 
     def _preselect(self, key: np.ndarray, allowed: np.ndarray, want: int,
