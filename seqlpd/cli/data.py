@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import logging
 from pathlib import Path
 
@@ -57,6 +58,7 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Write loop pairs: query, match, distance and direction (same/reverse)."""
         from seqlpd.data.groundtruth import loop_ground_truth
+        from seqlpd.export.common import atomic_write_text
 
         params: dict[str, object] = {}
         if published_tr:
@@ -68,11 +70,12 @@ def register(app: typer.Typer) -> None:
             res = loop_ground_truth(pos, radius=radius, min_gap_frames=min_gap_frames,
                                     min_gap_seconds=min_gap_seconds, timestamps=t,
                                     headings=heading)
-            with out.open("w", newline="") as fh:
-                w = csv.writer(fh)
-                w.writerow(["query", "match", "distance", "direction"])
-                for (q, m), d, r in zip(res.pairs, res.distance, res.reverse, strict=True):
-                    w.writerow([int(q), int(m), f"{d:.3f}", "reverse" if r else "same"])
+            buf = io.StringIO()
+            w = csv.writer(buf)
+            w.writerow(["query", "match", "distance", "direction"])
+            for (q, m), d, r in zip(res.pairs, res.distance, res.reverse, strict=True):
+                w.writerow([int(q), int(m), f"{d:.3f}", "reverse" if r else "same"])
+            atomic_write_text(out, buf.getvalue())  # a kill mid-write keeps the old file
         except (SeqlpdError, OSError) as exc:
             typer.echo(f"error: {exc}", err=True)
             raise typer.Exit(code=2) from exc

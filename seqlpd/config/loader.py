@@ -40,12 +40,48 @@ def find_config(ref: str | os.PathLike[str], *, relative_to: Path | None = None)
                       f"built-in configs: {', '.join(names)}", file=str(ref))
 
 
+#: Aliases a config may use (``*name``); each expands its anchor again, so a few nested ones
+#: make a "billion laughs" document that exhausts memory.
+MAX_ALIASES = 64
+
+
+class _ConfigLoader(yaml.SafeLoader):
+    """``SafeLoader`` that refuses duplicate keys and more than ``MAX_ALIASES`` aliases."""
+
+    aliases = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            self.aliases += 1
+            if self.aliases > MAX_ALIASES:
+                raise yaml.YAMLError(f"more than {MAX_ALIASES} aliases (*name); a config needs "
+                                     f"few, and many expand into a document too large to hold")
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
 def read_yaml(path: Path) -> dict[str, Any]:
     """``safe_load`` a YAML mapping, with errors naming the file."""
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"not UTF-8 text ({exc.reason} at byte {exc.start})",
+                          file=str(path)) from exc
+    try:
+        data = yaml.load(text, Loader=_ConfigLoader)
     except yaml.YAMLError as exc:
-        raise ConfigError(f"invalid YAML: {exc}", file=str(path)) from exc
+        msg = str(exc)
+        raise ConfigError(f"invalid YAML: {msg[:500]}{' ...' if len(msg) > 500 else ''}",
+                          file=str(path)) from exc
     if data is None:
         raise ConfigError("the file is empty; a pipeline needs at least 'descriptor' and "
                           "'matcher'", file=str(path))

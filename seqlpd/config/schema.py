@@ -82,7 +82,9 @@ class RuntimeConfig(_Strict):
 class PipelineConfig(_Strict):
     """A whole pipeline: data, descriptor, clusterer, matcher, search and evaluation."""
 
-    name: str = Field("pipeline", pattern=r"^[A-Za-z0-9_.-]+$")
+    name: str = Field("pipeline", pattern=r"^[A-Za-z0-9_.-]*[A-Za-z0-9_-][A-Za-z0-9_.-]*$",
+                      description="the run's folder under --out: letters, digits, _ . - "
+                      "(not only dots)")
     dataset: ComponentBlock | None = None
     descriptor: ComponentBlock
     clusterer: ComponentBlock | None = None

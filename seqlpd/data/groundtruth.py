@@ -105,7 +105,7 @@ def loop_ground_truth(positions_or_poses: np.ndarray, *, radius: float = 4.0,
     A pair is reverse when the headings differ by more than 90 degrees. ``headings``
     overrides the ones derived from the input (e.g. from :func:`camera_ground_plane`).
     """
-    if radius <= 0 or min_gap_frames < 0:
+    if not np.isfinite(radius) or radius <= 0 or min_gap_frames < 0:
         raise InputError(f"radius must be > 0 and min_gap_frames >= 0 (got {radius}, "
                          f"{min_gap_frames})")
     pos, head = ground_plane(positions_or_poses)
@@ -118,6 +118,10 @@ def loop_ground_truth(positions_or_poses: np.ndarray, *, radius: float = 4.0,
         t = np.asarray(timestamps, dtype=np.float64)
         if t.shape != (len(pos),):
             raise InputError(f"{t.size} timestamps for {len(pos)} positions")
+        if len(t) > 1 and (np.diff(t) < 0).any():
+            i = int(np.flatnonzero(np.diff(t) < 0)[0]) + 1
+            raise InputError(f"timestamps go backwards at frame {i} ({t[i - 1]} -> {t[i]}); "
+                             f"they must be non-decreasing")
     pairs = cKDTree(pos).query_pairs(radius, output_type="ndarray").astype(np.int64)
     pairs = np.sort(pairs, axis=1)[:, ::-1]  # query (later) first
     gt = LoopGroundTruth(np.empty((0, 2), np.int64), np.empty(0), np.empty(0, bool),

@@ -120,6 +120,10 @@ def read_times(path: str | os.PathLike[str]) -> np.ndarray:
     t = np.asarray(vals, dtype=np.float64)
     if t.size and not np.isfinite(t).all():
         raise DataError(f"{p}: timestamps hold NaN or inf")
+    if t.size > 1 and (np.diff(t) < 0).any():
+        i = int(np.flatnonzero(np.diff(t) < 0)[0]) + 1
+        raise DataError(f"{p}: timestamps go backwards at line {i + 1} ({t[i - 1]} -> {t[i]}); "
+                        f"they must be non-decreasing")
     return t
 
 

@@ -25,6 +25,11 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     return path
 
 
+#: How far from orthonormal (max |R^T R - I|) and from det(R) = 1 a rotation may be: float32
+#: round-off of a real rotation is about 1e-7; a scale or shear is far beyond.
+RIGID_TOL = 1e-3
+
+
 def check_pose(pose: np.ndarray, *, what: str) -> np.ndarray:
     """Validate a finite 4x4 rigid transform and return it as float64."""
     t = np.asarray(pose, dtype=np.float64)
@@ -34,7 +39,24 @@ def check_pose(pose: np.ndarray, *, what: str) -> np.ndarray:
         raise InputError(f"{what}: expected a 4x4 (or 3x4) pose, got shape {t.shape}")
     if not np.isfinite(t).all():
         raise InputError(f"{what}: pose holds NaN or inf")
+    _check_rigid(t[None], what)
     return t
+
+
+def _check_rigid(p: np.ndarray, what: str) -> None:
+    """Refuse poses whose rotation is not orthonormal with determinant +1, or whose bottom
+    row is not ``0 0 0 1`` (a scaled or sheared matrix is not a pose)."""
+    r = p[:, :3, :3]
+    ortho = np.abs(np.einsum("nji,njk->nik", r, r) - np.eye(3)).max(axis=(1, 2))
+    det = np.linalg.det(r)
+    bottom = np.abs(p[:, 3] - [0.0, 0.0, 0.0, 1.0]).max(axis=1)
+    bad = np.flatnonzero((ortho > RIGID_TOL) | (np.abs(det - 1.0) > RIGID_TOL) | (bottom > 1e-9))
+    if bad.size:
+        i = int(bad[0])
+        where = f"pose {i}" if len(p) > 1 else "pose"
+        raise InputError(f"{what}: {where} is not rigid (max |R^T R - I| = {ortho[i]:.3g}, "
+                         f"det R = {det[i]:.6g}, bottom row {p[i, 3].tolist()}); expected a "
+                         f"rotation and a translation, bottom row 0 0 0 1")
 
 
 def check_poses(poses: np.ndarray, *, what: str) -> np.ndarray:
@@ -48,6 +70,8 @@ def check_poses(poses: np.ndarray, *, what: str) -> np.ndarray:
     if p.shape[1] == 3:
         bottom = np.broadcast_to([0.0, 0.0, 0.0, 1.0], (len(p), 1, 4))
         p = np.concatenate([p, bottom], axis=1)
+    if len(p):
+        _check_rigid(p, what)
     return p
 
 

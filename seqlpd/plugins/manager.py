@@ -134,7 +134,7 @@ def load_plugins(
         info = PluginInfo(modname, "seqlpd", __version__)
         try:
             module = importlib.import_module(modname)
-        except Exception as exc:  # a broken plugin must not take the others down
+        except (Exception, SystemExit) as exc:  # a broken plugin must not take the others down
             logger.debug("built-in plugin %s failed to import", modname, exc_info=True)
             broken.append(BrokenPlugin(modname, info.distribution, info.version, describe(exc)))
             continue
@@ -157,7 +157,7 @@ def load_plugins(
             continue
         try:
             plugin = ep.load()
-        except Exception as exc:  # reported by name, with its error
+        except (Exception, SystemExit) as exc:  # a sys.exit() at import too: reported by name
             logger.debug("plugin %s (%s) failed to load", ep.name, dist, exc_info=True)
             broken.append(BrokenPlugin(ep.name, dist, version, describe(exc)))
             continue

@@ -178,11 +178,10 @@ def test_example_pipeline_config_validates_with_the_plugin_components() -> None:
 
 def test_seqslam_ranks_by_the_column_shift_distance() -> None:
     """The descriptor's own distance reaches the sequence matcher through the assembly."""
-    from seqlpd.assembly import from_components
-    from seqlpd.plugins.registry import build
+    from seqlpd import LoopDetector, build
 
     desc = ScanContext()
-    a = from_components(desc, build("matcher", "seqslam", ds=3, exclude_recent=5))
+    a = LoopDetector(desc, build("matcher", "seqslam", ds=3, exclude_recent=5))
     assert desc.has_own_distance and a.matcher.distance_fn is not None
     rng = np.random.default_rng(0)
     db = rng.random((30, desc.dim)).astype(np.float32)
