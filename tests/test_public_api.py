@@ -21,7 +21,8 @@ PUBLIC_MODULES = {"seqlpd", "seqlpd.core", "seqlpd.plugins.hookspecs", "seqlpd.t
 
 #: The names the example plugin uses, to be re-exported from ``seqlpd`` itself.
 PLUGIN_NAMES = {"DescriptorExtractor", "Matcher", "Params", "hookimpl", "Register", "Candidate",
-                "MatchResult", "InputError", "ConfigError", "get_registry", "load_config"}
+                "MatchResult", "InputError", "ConfigError", "get_registry", "load_config",
+                "LoopDetector", "build"}
 #: Names the plugin's tests use from seqlpd.testing (public, but not re-exported at top level).
 TESTING_NAMES = {"assert_conforms"}
 
@@ -32,9 +33,11 @@ def test_names_used_by_the_example_plugin_import() -> None:
         ConfigError,
         DescriptorExtractor,
         InputError,
+        LoopDetector,
         Matcher,
         MatchResult,
         Params,
+        build,
         get_registry,
         hookimpl,
         load_config,
@@ -42,6 +45,7 @@ def test_names_used_by_the_example_plugin_import() -> None:
     from seqlpd.plugins.hookspecs import Register
 
     assert issubclass(DescriptorExtractor, object) and issubclass(Matcher, object)
+    assert callable(build) and hasattr(LoopDetector, "from_config")
     assert Params.model_config["extra"] == "forbid"
     assert callable(hookimpl) and Register is not None
     assert {"index", "distance", "reverse"} <= set(Candidate.__dataclass_fields__)
