@@ -92,3 +92,14 @@ def test_ground_truth_refuses_nan_radius_and_backward_times(tmp_path: Path) -> N
     f.write_text("0.0\n0.1\n0.05\n")
     with pytest.raises(DataError, match=r"times\.txt.*backwards at line 3"):
         read_times(f)
+
+
+def test_a_sequence_window_longer_than_the_drive_is_a_config_error() -> None:
+    from seqlpd.pipeline import Pipeline
+    from tests.worlds import PointWorld
+
+    cfg = {"descriptor": {"type": "m2dp"}, "matcher": {"type": "seqslam", "params": {"ds": 50}},
+           "search": {"mode": "exhaustive"}, "runtime": {"progress": False, "plots": False}}
+    with pytest.raises(ConfigError, match=r"matcher\.params\.ds.*50 frames.*longer than the "
+                                          r"dataset \(30 frames\)"):
+        Pipeline.from_config(cfg).run(PointWorld(n_lap=10))

@@ -21,7 +21,7 @@ from seqlpd.core.dataset import Dataset
 from seqlpd.core.descriptor import DescriptorExtractor
 from seqlpd.core.matcher import Matcher
 from seqlpd.core.recent import travelled_distance
-from seqlpd.errors import DataError, InputError
+from seqlpd.errors import ConfigError, DataError, InputError
 from seqlpd.pipeline import plots
 from seqlpd.pipeline.evaluation import Evaluation, make_evaluator
 from seqlpd.pipeline.search import make_search
@@ -80,6 +80,10 @@ class Pipeline:
         ``descriptors`` and ``clusters`` computed earlier (e.g. cached by an ablation) skip
         those stages."""
         dataset = dataset if dataset is not None else self.open_dataset()
+        if not self.matcher.needs_travelled and self.matcher.window > len(dataset):
+            raise ConfigError(f"the matcher's sequence window ({self.matcher.window} frames) is "
+                              f"longer than the dataset ({len(dataset)} frames); shorten "
+                              f"matcher.params.ds", key="matcher.params.ds")
         if descriptors is None:
             descriptors = self.describe(dataset)
         self.build_index(descriptors, clusters, dataset)
