@@ -1,0 +1,61 @@
+"""The ``gicp`` verifier on real KITTI scans: a reverse revisit it must accept with the true
+pose, and scans of another sequence it must reject, with each criterion's fitness.
+
+KITTI 00 frame 9 is turned by 180 degrees about the sensor (a road driven the other way) and
+registered against frame 0 (6.7 m away) as a map stores it (8192 points, 0.3 m voxels); then
+KITTI 00 frame 0 against KITTI 05 frames 0, 3, 6 and 9. Needs ../shared/data/kitti_scans.
+
+    python benchmarks/real_pair.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common  # noqa: E402
+
+SCANS = ROOT.parent / "shared" / "data" / "kitti_scans" / "sequences"
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Print each criterion's decision, fitness and pose error."""
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    if args.setup_only:
+        return
+    from seqlpd.data.kitti import KittiOdometry
+    from seqlpd.eval.poses import pose_errors
+    from seqlpd.verification.candidates import stride_points
+    from seqlpd.verification.gicp import GICPVerifier, yaw_matrix
+
+    logging.disable(logging.WARNING)
+    a = KittiOdometry(path=str(SCANS / "00"), published_tr=True, partial=True)
+    b = KittiOdometry(path=str(SCANS / "05"), published_tr=True, partial=True)
+    turn = yaw_matrix(np.pi)
+    query = a[9].points[:, :3] @ turn[:3, :3].T
+    poses = a.poses.copy()
+    poses[9] = poses[9] @ np.linalg.inv(turn)  # the turned scan's pose
+    for criterion in ("structure", "all"):
+        v = GICPVerifier(criterion=criterion)
+        res = v.verify(query, stride_points(a[0].points, 8192, 0.3))
+        assert res.relative_pose is not None
+        t, r = pose_errors(res.relative_pose[None], np.array([9]), np.array([0]), poses)
+        wrong = [v.verify(a[0].points, stride_points(b[j].points, 8192, 0.3)).fitness
+                 for j in (0, 3, 6, 9)]
+        print(f"{criterion:9s} reverse revisit: accepted {res.accepted}, fitness "
+              f"{res.fitness:.3f}, pose error {t[0]:.3f} m {r[0]:.3f} deg; other sequence: "
+              f"fitness {', '.join(f'{w:.3f}' for w in wrong)}")
+
+
+if __name__ == "__main__":
+    main()
