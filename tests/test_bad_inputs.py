@@ -103,3 +103,17 @@ def test_a_sequence_window_longer_than_the_drive_is_a_config_error() -> None:
     with pytest.raises(ConfigError, match=r"matcher\.params\.ds.*50 frames.*longer than the "
                                           r"dataset \(30 frames\)"):
         Pipeline.from_config(cfg).run(PointWorld(n_lap=10))
+
+
+def test_odd_timestamps_and_points_are_named_errors() -> None:
+    det = detector()
+    pts = np.random.default_rng(0).normal(size=(200, 3)).astype(np.float32)
+    with pytest.raises(InputError, match="number of seconds"):
+        det.add(pts, timestamp="abc")  # type: ignore[arg-type]
+    with pytest.raises(InputError, match="one number"):
+        det.add(pts, timestamp=np.array([1.0, 2.0]))  # type: ignore[arg-type]
+    with pytest.raises(InputError, match="dtype object"):
+        det.add(pts.astype(object))
+    with pytest.raises(InputError, match="dtype complex"):
+        det.add(pts.astype(np.complex64))
+    assert len(det) == 0 and det.stats.frames == 0

@@ -29,6 +29,7 @@ from seqlpd.errors import InputError
 from seqlpd.export.common import check_pose
 from seqlpd.matching.nearest import nearest_candidates
 from seqlpd.online.clusters import IncrementalClusters
+from seqlpd.online.inputs import check_timestamp, clean_points
 from seqlpd.online.params import DetectorStats, OnlineClosure
 from seqlpd.online.snapshot import ClusterSnapshot, DetectorSnapshot, MapEntry
 from seqlpd.online.state import MapState
@@ -92,7 +93,7 @@ class LoopDetector:
             pose: np.ndarray | None = None) -> list[OnlineClosure]:
         """Insert one scan and return the closures accepted for it (usually 0 or 1)."""
         self._check_open()
-        xyz, n_bad = _clean_points(points)
+        xyz, n_bad = clean_points(points)
         ts, pose = self._check_meta(timestamp, pose)
         if len(xyz) < max(self.params.min_points, self.descriptor.min_points):
             with self._lock:
@@ -112,7 +113,7 @@ class LoopDetector:
         self._check_open()
         desc = self._check_descriptor(descriptor)
         ts, pose = self._check_meta(timestamp, pose)
-        xyz, n_bad = (None, 0) if points is None else _clean_points(points)
+        xyz, n_bad = (None, 0) if points is None else clean_points(points)
         return self._insert(desc, ts, pose, xyz, n_bad)
 
     def query(self, points: np.ndarray | None = None, *, descriptor: np.ndarray | None = None,
@@ -128,11 +129,11 @@ class LoopDetector:
             raise InputError("query: pass exactly one of points= or descriptor=")
         xyz = None
         if points is not None:
-            xyz, _ = _clean_points(points)
+            xyz, _ = clean_points(points)
             desc = self.descriptor.describe([xyz])[0]
         else:
             desc = self._check_descriptor(descriptor)
-        ts = None if timestamp is None else _check_timestamp(timestamp)
+        ts = None if timestamp is None else check_timestamp(timestamp)
         if pose is not None:
             pose = check_pose(pose, what="pose of the query")
         with self._lock:
@@ -262,7 +263,7 @@ class LoopDetector:
 
     def _check_meta(self, timestamp: float | None, pose: np.ndarray | None
                     ) -> tuple[float | None, np.ndarray | None]:
-        ts = None if timestamp is None else _check_timestamp(timestamp)
+        ts = None if timestamp is None else check_timestamp(timestamp)
         if ts is None and self.recent.needs_timestamps:
             raise InputError("exclude_seconds is set, so every frame needs a timestamp")
         if ts is not None and self._last_ts is not None and ts < self._last_ts:
@@ -376,22 +377,3 @@ class LoopDetector:
         c, v = found
         return OnlineClosure(frame, self.map.frame_of(c.index), score, True, c.reverse,
                              v.relative_pose, v.fitness)
-
-
-def _check_timestamp(t: Any) -> float:
-    ts = float(t)
-    if not np.isfinite(ts):
-        raise InputError(f"timestamp must be finite, got {t!r}")
-    return ts
-
-
-def _clean_points(points: Any) -> tuple[np.ndarray, int]:
-    arr = np.asarray(points)
-    if arr.ndim != 2 or arr.shape[1] < 3:
-        raise InputError(f"points have shape {arr.shape}; expected (N, 3) or (N, 4)")
-    ok = np.isfinite(arr[:, :3]).all(axis=1)
-    n_bad = int((~ok).sum())
-    if n_bad:
-        logger.warning("dropped %d points with NaN or inf coordinates", n_bad)
-        arr = arr[ok]
-    return np.ascontiguousarray(arr, dtype=np.float32), n_bad
