@@ -30,6 +30,7 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
     "bench_mapclosures": ([], [RESULTS]),
     "bench_online": ([], [RESULTS]),
     "real_kitti": ([], [RESULTS]),
+    "bench_online_growth": ([], [RESULTS]),
     "sequence_spacing": ([], [RESULTS]),
     "bench_scale": (["--plot", "{tmp}/plot/scale_latency.png"], [RESULTS, "plot"]),
     "bench_verification": (["--drive", "demo:1"], [RESULTS]),

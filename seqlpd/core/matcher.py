@@ -91,6 +91,35 @@ class Matcher(Component[P]):
         self.n_db = len(db)
         self._dim = int(db.shape[1])
 
+    def extend(self, database: np.ndarray, travelled: np.ndarray | None = None) -> None:
+        """The database grew: ``database`` is the fitted one with new rows appended (a view of
+        a growing map). Only the new rows are checked, and ``_extend`` indexes them; a
+        matcher without its own ``_extend`` is refitted."""
+        db = np.asarray(database, dtype=np.float32)
+        old = self.n_db
+        if old == 0 or db.ndim != 2 or len(db) < old or db.shape[1] != self._dim:
+            self.fit(db, travelled)
+            return
+        new = db[old:]
+        if not np.isfinite(new).all():
+            rows = old + np.flatnonzero(~np.isfinite(new).all(axis=1))
+            raise InputError(f"matcher '{self.name}': {rows.size} database descriptors "
+                             f"contain NaN or inf (first at row {int(rows[0])})")
+        if self.needs_travelled or travelled is not None:
+            t = self._check_travelled(travelled, len(db), "database")
+            if t is not None and self.travelled is not None and old and t[old - 1] != \
+                    self.travelled[old - 1]:
+                self.fit(db, travelled)
+                return
+            self.travelled = t
+        self._extend(db, old)
+        self.n_db = len(db)
+
+    def _extend(self, database: np.ndarray, old: int) -> None:
+        """Index rows ``old:`` of a validated database whose first ``old`` rows are indexed
+        already; by default, index the whole of it again."""
+        self._fit(np.ascontiguousarray(database))
+
     def match(self, query: np.ndarray, *, query_index: int | None = None,
               candidates: np.ndarray | None = None, k: int = 1,
               limit: int | None = None, query_travelled: np.ndarray | None = None

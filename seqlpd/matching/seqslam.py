@@ -87,7 +87,20 @@ class SeqSLAM(Matcher[SeqSLAMParams]):
     def _fit(self, database: np.ndarray) -> None:
         """Keep the database (in stream order) and its squared norms."""
         self.db = database
-        self.db_sq = np.einsum("ij,ij->i", self.db, self.db)
+        self._sq = np.einsum("ij,ij->i", self.db, self.db)
+        self.db_sq = self._sq
+
+    def _extend(self, database: np.ndarray, old: int) -> None:
+        """Norms of the new rows only, into a buffer that grows geometrically."""
+        n = len(database)
+        if n > len(self._sq):
+            grown = np.empty(max(n, 2 * len(self._sq), 1024), dtype=self._sq.dtype)
+            grown[:old] = self._sq[:old]
+            self._sq = grown
+        new = database[old:]
+        self._sq[old:n] = np.einsum("ij,ij->i", new, new)
+        self.db = database
+        self.db_sq = self._sq[:n]
 
     def _match(self, query: np.ndarray, *, limit: int, candidates: np.ndarray | None,
                k: int) -> tuple[tuple[Candidate, ...], float]:

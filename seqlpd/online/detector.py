@@ -330,8 +330,8 @@ class LoopDetector:
             return []
         metres = self.matcher.needs_travelled
         if self._fitted != n:
-            self.matcher.fit(self.map.descriptors,
-                             travelled=self.map.travelled if metres else None)
+            refit = self.matcher.fit if self._fitted < 0 else self.matcher.extend
+            refit(self.map.descriptors, travelled=self.map.travelled if metres else None)
             self._fitted = n
         q_travelled = None
         if metres:

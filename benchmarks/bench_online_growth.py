@@ -1,0 +1,70 @@
+"""How the online step's cost grows with the map: ``add_descriptor`` medians per sixth of a
+long synthetic drive (192-d place descriptors along a looping route, 1 m per frame, poses
+given), for a pipeline config.
+
+    python benchmarks/bench_online_growth.py --config demo_metres.yaml --frames 9000
+    python benchmarks/bench_online_growth.py --config demo.yaml --frames 9000
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Feed the drive frame by frame; print and write the per-segment medians."""
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("--config", default="demo_metres.yaml")
+    ap.add_argument("--frames", type=int, default=9000)
+    ap.add_argument("--recluster", default="sync", help="online.recluster for the run")
+    ap.add_argument("--json", type=Path, default=None)
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    out = _common.prepare_output(args.json or _common.RESULTS / "online_growth.json")
+    if args.setup_only:
+        return
+    from seqlpd import LoopDetector
+    from seqlpd.config.loader import load_config
+    from tests.synthetic import place_descriptors, route_with_loops
+
+    logging.disable(logging.WARNING)
+    xy = route_with_loops(n_lap=args.frames // 3, spacing=1.0)
+    desc = place_descriptors(xy, dim=192, noise=0.1, scale=6.0).astype(np.float32)
+    _, cfg = load_config(args.config)
+    cfg["descriptor"] = {"type": "m2dp", "params": {"p": 4, "q": 16, "t": 16, "l": 8}}
+    det = LoopDetector.from_config(cfg, recluster=args.recluster)
+    ms = np.empty(len(desc))
+    pose = np.eye(4)
+    for i, d in enumerate(desc):
+        pose = pose.copy()
+        pose[:2, 3] = xy[i]
+        t0 = time.perf_counter()
+        det.add_descriptor(d, timestamp=0.1 * i, pose=pose)
+        ms[i] = (time.perf_counter() - t0) * 1e3
+    det.close()
+    seg = len(ms) // 6
+    rows = [{"adds": [a, a + seg], "median_ms": float(np.median(ms[a:a + seg])),
+             "max_ms": float(ms[a:a + seg].max())} for a in range(0, 6 * seg, seg)]
+    print(f"{args.config}, {len(ms)} adds, 2 CPUs, load average {os.getloadavg()}")
+    for r in rows:
+        print(f"  adds {r['adds'][0]}-{r['adds'][1]}: median {r['median_ms']:.2f} ms, "
+              f"max {r['max_ms']:.1f} ms")
+    out.write_text(json.dumps({"config": args.config, "segments": rows}, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
