@@ -109,3 +109,21 @@ def test_coarse_to_fine_routes_to_the_right_cluster(stream: np.ndarray) -> None:
         hits += int(np.min(np.abs(cand - (q - N_LAP))) <= 2)
         assert np.all(np.diff(cand) > 0)
     assert hits / len(range(N_LAP, 2 * N_LAP, 5)) > 0.9
+
+
+def test_extend_indexes_new_rows_as_a_refit_would(stream: np.ndarray) -> None:
+    for name in ("seqslam", "single_frame"):
+        grown, whole = build("matcher", name), build("matcher", name)
+        grown.fit(stream[:200])
+        for n in (201, 350, 500):
+            grown.extend(stream[:n])
+        whole.fit(stream[:500])
+        for i in (300, 450, 499):
+            q = stream[max(0, i - whole.window + 1):i + 1]
+            a, b = grown.match(q, query_index=i, k=3), whole.match(q, query_index=i, k=3)
+            assert [c.index for c in a.candidates] == [c.index for c in b.candidates]
+            assert a.score == pytest.approx(b.score)
+        bad = stream[:510].copy()
+        bad[505, 0] = np.nan
+        with pytest.raises(InputError, match="row 505"):
+            grown.extend(bad)
