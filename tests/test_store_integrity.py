@@ -114,3 +114,29 @@ def test_loads_during_saves_see_one_consistent_map(tmp_path: Path) -> None:
         loads += 1
     t.join()
     assert loads > 0
+
+
+def test_load_is_read_only(saved: Path, tmp_path: Path) -> None:
+    import os
+    import stat
+
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    copy = folder / "map.sqlite"
+    copy.write_bytes(saved.read_bytes())
+    copy.chmod(stat.S_IRUSR)
+    folder.chmod(stat.S_IRUSR | stat.S_IXUSR)
+    try:
+        if os.access(folder, os.W_OK):
+            pytest.skip("running as a user who may write to read-only folders (root)")
+        back = LoopDetector.load(copy)
+        assert len(back) > 0
+    finally:
+        folder.chmod(stat.S_IRWXU)
+    assert sorted(p.name for p in folder.iterdir()) == ["map.sqlite"]
+
+
+def test_loading_leaves_no_files_beside_the_map(saved: Path) -> None:
+    before = sorted(p.name for p in saved.parent.iterdir())
+    LoopDetector.load(saved)
+    assert sorted(p.name for p in saved.parent.iterdir()) == before

@@ -1,9 +1,10 @@
-"""Saving and loading an online detector's map in one SQLite file (WAL mode).
+"""Saving and loading an online detector's map in one SQLite file (rollback journal).
 
 Why SQLite: it is in the standard library, every save is one transaction (a crash or a failed
 save leaves the last committed save intact), and rows already written are never rewritten, so
-saving a long drive costs only its new frames. After each save the WAL is checkpointed into
-the main file, which is then complete on its own and can be copied.
+saving a long drive costs only its new frames. The rollback journal (not WAL) keeps the map one
+self-contained file after every save, and lets ``load`` open it read-only, from a read-only
+folder too, without leaving ``-wal`` / ``-shm`` files beside it.
 
 Every stored field is under a CRC32: an entry's checksum covers its index, frame id,
 timestamp, descriptor, pose, points and their shape; an array's covers its name, dtype, shape
@@ -65,8 +66,10 @@ def _meta_crc(rows: dict[str, str]) -> int:
 
 
 @contextmanager
-def _connect(path: Path) -> Iterator[sqlite3.Connection]:
-    with closing(sqlite3.connect(str(path), isolation_level=None, timeout=30.0)) as con:
+def _connect(path: Path, *, read_only: bool = False) -> Iterator[sqlite3.Connection]:
+    target = f"{path.resolve().as_uri()}?mode=ro" if read_only else str(path)
+    with closing(sqlite3.connect(target, isolation_level=None, timeout=30.0,
+                                 uri=read_only)) as con:
         yield con
 
 
@@ -97,7 +100,7 @@ def save_state(path: str | Path, state: dict[str, Any]) -> None:
     try:
         with _connect(path) as con:
             _check_is_map(con, path)
-            con.execute("PRAGMA journal_mode=WAL")
+            con.execute("PRAGMA journal_mode=DELETE")
             con.execute("PRAGMA synchronous=FULL")
             con.executescript(_SCHEMA)
             con.execute("BEGIN IMMEDIATE")
@@ -139,7 +142,6 @@ def save_state(path: str | Path, state: dict[str, Any]) -> None:
             except BaseException:
                 con.execute("ROLLBACK")
                 raise
-            con.execute("PRAGMA wal_checkpoint(TRUNCATE)")
     except sqlite3.Error as exc:
         raise DataError(f"{path}: could not save the detector database: {exc}") from exc
 
@@ -150,7 +152,7 @@ def load_state(path: str | Path) -> dict[str, Any]:
     if not path.is_file():
         raise DataError(f"{path}: no such detector database")
     try:
-        with _connect(path) as con:
+        with _connect(path, read_only=True) as con:
             con.execute("BEGIN")  # one read transaction: a concurrent save is seen whole or not
             try:
                 _check_is_map(con, path)
