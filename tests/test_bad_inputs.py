@@ -117,3 +117,13 @@ def test_odd_timestamps_and_points_are_named_errors() -> None:
     with pytest.raises(InputError, match="dtype complex"):
         det.add(pts.astype(np.complex64))
     assert len(det) == 0 and det.stats.frames == 0
+
+
+def test_an_empty_training_config_starts_nothing(tmp_path: Path) -> None:
+    from seqlpd.training.config import load_train_config
+
+    empty = tmp_path / "train.yaml"
+    empty.write_text("# nothing yet\n")
+    with pytest.raises(ConfigError, match="training config is empty"):
+        load_train_config(empty)
+    assert not (tmp_path / "runs").exists()

@@ -70,7 +70,20 @@ class _ConfigLoader(yaml.SafeLoader):
 
 
 def read_yaml(path: Path) -> dict[str, Any]:
-    """``safe_load`` a YAML mapping, with errors naming the file."""
+    """``safe_load`` a pipeline's YAML mapping, with errors naming the file."""
+    data = load_yaml_file(path)
+    if data is None:
+        raise ConfigError("the file is empty; a pipeline needs at least 'descriptor' and "
+                          "'matcher'", file=str(path))
+    if not isinstance(data, dict):
+        raise ConfigError(f"expected a mapping at the top level, got {type(data).__name__}",
+                          file=str(path))
+    return data
+
+
+def load_yaml_file(path: Path) -> Any:
+    """Parse a YAML file safely: no tags that build objects, no duplicate keys, at most
+    ``MAX_ALIASES`` aliases, UTF-8 only; errors name the file."""
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
@@ -82,12 +95,6 @@ def read_yaml(path: Path) -> dict[str, Any]:
         msg = str(exc)
         raise ConfigError(f"invalid YAML: {msg[:500]}{' ...' if len(msg) > 500 else ''}",
                           file=str(path)) from exc
-    if data is None:
-        raise ConfigError("the file is empty; a pipeline needs at least 'descriptor' and "
-                          "'matcher'", file=str(path))
-    if not isinstance(data, dict):
-        raise ConfigError(f"expected a mapping at the top level, got {type(data).__name__}",
-                          file=str(path))
     return data
 
 

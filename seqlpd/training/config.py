@@ -6,7 +6,6 @@ import os
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from seqlpd.errors import ConfigError
@@ -100,10 +99,12 @@ def load_train_config(path: str | os.PathLike[str],
     p = Path(path)
     if not p.is_file():
         raise ConfigError("training config does not exist", file=str(p))
-    try:
-        raw = yaml.safe_load(p.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"not valid YAML: {exc}", file=str(p)) from exc
+    from seqlpd.config.loader import load_yaml_file
+
+    raw = load_yaml_file(p)
+    if raw is None or raw == {}:
+        raise ConfigError("the training config is empty; a run needs at least its "
+                          "'architecture' and 'data' (see configs/train/)", file=str(p))
     if not isinstance(raw, dict):
         raise ConfigError(f"expected a mapping at the top level, got {type(raw).__name__}",
                           file=str(p))
