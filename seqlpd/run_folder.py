@@ -18,6 +18,24 @@ from typing import Any
 import yaml
 
 
+def check_results_root(out: Path) -> None:
+    """Fail before any work if results cannot be written under ``out``: an existing file, a
+    folder that cannot be created, or one that is not writable."""
+    from seqlpd.errors import DataError
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise DataError(f"--out {out}: a file, not a folder; results go in <out>/<name>/")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".seqlpd-write-probe-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise DataError(f"--out {out}: cannot write results there ({exc.strerror or exc})"
+                        ) from exc
+
+
 class RunFolder:
     """Where one run writes its results."""
 

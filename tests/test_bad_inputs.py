@@ -127,3 +127,15 @@ def test_an_empty_training_config_starts_nothing(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="training config is empty"):
         load_train_config(empty)
     assert not (tmp_path / "runs").exists()
+
+
+def test_out_pointing_at_a_file_fails_before_the_work(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from seqlpd.cli.main import app
+
+    target = tmp_path / "results.txt"
+    target.write_text("keep me")
+    res = CliRunner().invoke(app, ["run", "demo.yaml", "--out", str(target)])
+    assert res.exit_code == 2 and "a file, not a folder" in res.output
+    assert target.read_text() == "keep me"

@@ -13,7 +13,7 @@ from seqlpd.config.schema import EvaluationConfig
 from seqlpd.core.dataset import Dataset
 from seqlpd.online.detector import LoopDetector
 from seqlpd.online.params import OnlineClosure
-from seqlpd.run_folder import RunFolder
+from seqlpd.run_folder import RunFolder, check_results_root
 
 
 def feed_dataset(det: LoopDetector, dataset: Dataset[Any], progress: bool = False
@@ -66,6 +66,7 @@ def run_online(config: ConfigSource, data: str | Path | None, out: Path, *,
     from seqlpd.export import write_closures_csv, write_g2o, write_kitti_poses
 
     cfg, resolved = load_config(config)
+    check_results_root(out)
     assembly = assemble(cfg, verifier=verifier, **online)
     dataset = assembly.open_dataset(data)
     det = LoopDetector.from_assembly(assembly)

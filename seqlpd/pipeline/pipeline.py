@@ -27,7 +27,7 @@ from seqlpd.pipeline.evaluation import Evaluation, make_evaluator
 from seqlpd.pipeline.search import make_search
 from seqlpd.pipeline.timing import StageTimer
 from seqlpd.pipeline.verify import make_verification
-from seqlpd.run_folder import RunFolder
+from seqlpd.run_folder import RunFolder, check_results_root
 from seqlpd.types import Closure, ClusterResult, MatchResult
 
 logger = logging.getLogger(__name__)
@@ -79,6 +79,8 @@ class Pipeline:
 
         ``descriptors`` and ``clusters`` computed earlier (e.g. cached by an ablation) skip
         those stages."""
+        if out is not None:
+            check_results_root(out)  # before the work, not after it
         dataset = dataset if dataset is not None else self.open_dataset()
         if not self.matcher.needs_travelled and self.matcher.window > len(dataset):
             raise ConfigError(f"the matcher's sequence window ({self.matcher.window} frames) is "
