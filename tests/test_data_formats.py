@@ -175,3 +175,26 @@ def test_real_lidar_iris_pcds(name: str, caplog: pytest.LogCaptureFixture) -> No
     # VLP-16: 16 beams over +/-15 degrees
     elev = np.degrees(np.arctan2(pts[:, 2], np.linalg.norm(pts[:, :2], axis=1)))
     assert -16.5 < elev.min() < -14 and 14 < elev.max() < 16.5
+
+
+@pytest.mark.parametrize("name,data", [
+    ("size.pcd", b"VERSION .7\nFIELDS x y z\nSIZE 4 x 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\n"
+                 b"HEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n"),
+    ("count.ply", b"ply\nformat ascii 1.0\nelement vertex two\nproperty float x\n"
+                  b"property float y\nproperty float z\nend_header\n1 2 3\n"),
+    ("noname.ply", b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float\n"
+                   b"property float y\nproperty float z\nend_header\n1 2 3\n4 5 6\n"),
+])
+def test_malformed_headers_are_data_errors_naming_the_file(tmp_path: Path, name: str,
+                                                           data: bytes) -> None:
+    from seqlpd.data.formats import read_points
+    from seqlpd.errors import DataError
+
+    f = tmp_path / name
+    f.write_bytes(data)
+    with pytest.raises(DataError, match=rf"{name}: malformed"):
+        read_points(f)
+    folder = tmp_path / "scan.bin"
+    folder.mkdir()
+    with pytest.raises(DataError, match="a folder, not a scan file"):
+        read_points(folder)

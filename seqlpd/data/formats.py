@@ -190,18 +190,26 @@ def _read_pcd_ascii(body: bytes, dtype: np.dtype, n: int, path: Path) -> np.ndar
 
 
 def read_points(path: str | os.PathLike[str]) -> np.ndarray:
-    """Read one scan file of any supported format, chosen by its extension."""
+    """Read one scan file of any supported format, chosen by its extension.
+
+    Whatever a malformed file makes a reader trip on (a header field that is not a number,
+    a property without a name, a folder where a file should be) is a DataError naming the
+    file, never a bare ValueError or IndexError."""
     p = Path(path)
     ext = p.suffix.lower()
-    if ext == ".bin":
-        return read_bin(p)
-    if ext == ".pcd":
-        return read_pcd(p)
-    if ext == ".ply":
-        return finalize_points(read_ply(p), p)
-    if ext == ".npy":
-        return read_npy(p)
-    raise DataError(f"{p}: unsupported scan format {ext!r}; valid: {', '.join(SCAN_EXTENSIONS)}")
+    readers = {".bin": read_bin, ".pcd": read_pcd, ".npy": read_npy,
+               ".ply": lambda q: finalize_points(read_ply(q), q)}
+    if ext not in readers:
+        raise DataError(f"{p}: unsupported scan format {ext!r}; valid: "
+                        f"{', '.join(SCAN_EXTENSIONS)}")
+    if p.is_dir():
+        raise DataError(f"{p}: a folder, not a scan file")
+    try:
+        points: np.ndarray = readers[ext](p)
+    except (ValueError, IndexError, KeyError, TypeError, OverflowError) as exc:
+        raise DataError(f"{p}: malformed {ext[1:].upper()} file ({type(exc).__name__}: "
+                        f"{exc})") from exc
+    return points
 
 
 def read_bytes(p: Path) -> bytes:
