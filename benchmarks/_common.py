@@ -57,3 +57,11 @@ def add_setup_only(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--setup-only", action="store_true",
                     help="parse the arguments and prepare the output folder, then exit "
                     "without running the benchmark")
+
+
+def only_setup(doc: str | None, argv: list[str] | None) -> bool:
+    """Parse the arguments of a script that takes none but ``--setup-only`` (and writes no
+    files); True when it should stop there."""
+    ap = argparse.ArgumentParser(description=(doc or "").splitlines()[0])
+    add_setup_only(ap)
+    return bool(ap.parse_args(argv).setup_only)

@@ -124,27 +124,39 @@ def run_mapclosures(ds: Any, n: int, map_range: float = 100.0) -> dict[str, Any]
             "ms": ms, "odom_ms": odom_ms, "query_ms": np.asarray(query_ms)}
 
 
-def scan_pairs(mc: dict[str, Any], radius: float) -> np.ndarray:
-    """Scan pairs from MapClosures' local-map closures (see the module docstring).
+def scan_pair_closures(mc: dict[str, Any], radius: float) -> list[Any]:
+    """MapClosures' local-map closures as scan closures with their estimated relative pose
+    (query points into the match scan), composed from the closure's transform and the
+    KISS-ICP poses only (never the ground truth)."""
+    from seqlpd.types import Closure
 
-    ``pose`` maps points of the reference (source) local map into the query (target) local
-    map's frame, as MapClosures composes it from its RANSAC estimate and ground alignments.
-    """
     out = []
     odom, origins, ranges = mc["odom"], mc["origins"], mc["ranges"]
     for ref, qry, pose, _ in mc["closures"]:
         r0, r1 = ranges[ref]
         q0, q1 = ranges[qry]
-        ref_xyz = (np.linalg.inv(origins[ref]) @ odom[r0:r1])[:, :3, 3]
-        ref_in_q = ref_xyz @ pose[:3, :3].T + pose[:3, 3]
-        q_xyz = (np.linalg.inv(origins[qry]) @ odom[q0:q1])[:, :3, 3]
-        d = np.linalg.norm(q_xyz[:, None, :2] - ref_in_q[None, :, :2], axis=2)
+        lr = np.linalg.inv(origins[ref]) @ odom[r0:r1]    # ref scans in the ref local map
+        lq = np.linalg.inv(origins[qry]) @ odom[q0:q1]    # query scans in the query map
+        ref_in_q = pose @ lr                               # ref scans in the query map
+        d = np.linalg.norm(lq[:, None, :2, 3] - ref_in_q[None, :, :2, 3], axis=2)
         j = np.argmin(d, axis=1)
-        near = d[np.arange(len(q_xyz)), j] <= radius
-        qs = np.arange(q0, q1)[near]
-        rs = np.arange(r0, r1)[j[near]]
-        out.append(np.stack([np.maximum(qs, rs), np.minimum(qs, rs)], axis=1))
-    return np.unique(np.concatenate(out), axis=0) if out else np.zeros((0, 2), np.int64)
+        for a in np.flatnonzero(d[np.arange(len(lq)), j] <= radius):
+            q_i, r_i = q0 + a, r0 + j[a]
+            t_r_q = np.linalg.inv(ref_in_q[j[a]]) @ lq[a]  # query scan into the ref scan
+            if q_i > r_i:
+                out.append(Closure(int(q_i), int(r_i), 1.0, True, False, t_r_q))
+            else:
+                out.append(Closure(int(r_i), int(q_i), 1.0, True, False, np.linalg.inv(t_r_q)))
+    return out
+
+
+def scan_pairs(mc: dict[str, Any], radius: float) -> np.ndarray:
+    """Scan pairs ``(query, match)``, query the later scan, from MapClosures' local-map
+    closures (see the module docstring and :func:`scan_pair_closures`)."""
+    closures = scan_pair_closures(mc, radius)
+    if not closures:
+        return np.zeros((0, 2), np.int64)
+    return np.unique(np.array([(c.query, c.match) for c in closures], np.int64), axis=0)
 
 
 def run_seqlpd(ds: Any, n: int, descriptor: str, verifier: str) -> dict[str, Any]:

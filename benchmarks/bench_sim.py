@@ -9,7 +9,6 @@ caster does.
 
 from __future__ import annotations
 
-import argparse
 import os
 import platform
 import sys
@@ -44,10 +43,7 @@ def _all_pairs(table, origin, yaw, tilt, elev, ncols):  # type: ignore[no-untype
 
 def main(argv: list[str] | None = None) -> None:
     """Time world building and scans, with and without culling and workers (writes no files)."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    _common.add_setup_only(ap)
-    args = ap.parse_args(argv)
-    if args.setup_only:
+    if _common.only_setup(__doc__, argv):
         return
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
           f"numpy {np.__version__}")

@@ -65,35 +65,9 @@ def run_drive(spec: str, verifier_params: dict[str, Any], label: str) -> dict[st
             "wall_s": time.perf_counter() - t0}
 
 
-def scan_pair_closures(mc: dict[str, Any], radius: float) -> list[Any]:
-    """MapClosures' local-map closures as scan closures with their estimated relative pose
-    (query points into the match scan), composed from the closure's transform and the
-    KISS-ICP poses only (never the ground truth)."""
-    from seqlpd.types import Closure
-
-    out = []
-    odom, origins, ranges = mc["odom"], mc["origins"], mc["ranges"]
-    for ref, qry, pose, _ in mc["closures"]:
-        r0, r1 = ranges[ref]
-        q0, q1 = ranges[qry]
-        lr = np.linalg.inv(origins[ref]) @ odom[r0:r1]    # ref scans in the ref local map
-        lq = np.linalg.inv(origins[qry]) @ odom[q0:q1]    # query scans in the query map
-        ref_in_q = pose @ lr                               # ref scans in the query map
-        d = np.linalg.norm(lq[:, None, :2, 3] - ref_in_q[None, :, :2, 3], axis=2)
-        j = np.argmin(d, axis=1)
-        for a in np.flatnonzero(d[np.arange(len(lq)), j] <= radius):
-            q_i, r_i = q0 + a, r0 + j[a]
-            t_r_q = np.linalg.inv(ref_in_q[j[a]]) @ lq[a]  # query scan into the ref scan
-            if q_i > r_i:
-                out.append(Closure(int(q_i), int(r_i), 1.0, True, False, t_r_q))
-            else:
-                out.append(Closure(int(r_i), int(q_i), 1.0, True, False, np.linalg.inv(t_r_q)))
-    return out
-
-
 def run_mapclosures_drive(spec: str) -> dict[str, Any]:
     """MapClosures on one drive, scored as the seqlpd rows are."""
-    from bench_mapclosures import run_mapclosures
+    from bench_mapclosures import run_mapclosures, scan_pair_closures
 
     from seqlpd.assembly import build_block
     from seqlpd.data.groundtruth import loop_ground_truth

@@ -4,8 +4,10 @@ pose, and scans of another sequence it must reject, with each criterion's fitnes
 KITTI 00 frame 9 is turned by 180 degrees about the sensor (a road driven the other way) and
 registered against frame 0 (6.7 m away) as a map stores it (8192 points, 0.3 m voxels); then
 KITTI 00 frame 0 against KITTI 05 frames 0, 3, 6 and 9. Needs ../shared/data/kitti_scans.
+``--keep-voxel 0`` strides the raw scans instead, as maps stored them before.
 
     python benchmarks/real_pair.py
+    python benchmarks/real_pair.py --keep-voxel 0
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ SCANS = ROOT.parent / "shared" / "data" / "kitti_scans" / "sequences"
 def main(argv: list[str] | None = None) -> None:
     """Print each criterion's decision, fitness and pose error."""
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("--keep-voxel", type=float, default=0.3,
+                    help="voxel (m) of the points a map keeps; 0 strides the raw scan")
     _common.add_setup_only(ap)
     args = ap.parse_args(argv)
     if args.setup_only:
@@ -47,10 +51,10 @@ def main(argv: list[str] | None = None) -> None:
     poses[9] = poses[9] @ np.linalg.inv(turn)  # the turned scan's pose
     for criterion in ("structure", "all"):
         v = GICPVerifier(criterion=criterion)
-        res = v.verify(query, stride_points(a[0].points, 8192, 0.3))
+        res = v.verify(query, stride_points(a[0].points, 8192, args.keep_voxel))
         assert res.relative_pose is not None
         t, r = pose_errors(res.relative_pose[None], np.array([9]), np.array([0]), poses)
-        wrong = [v.verify(a[0].points, stride_points(b[j].points, 8192, 0.3)).fitness
+        wrong = [v.verify(a[0].points, stride_points(b[j].points, 8192, args.keep_voxel)).fitness
                  for j in (0, 3, 6, 9)]
         print(f"{criterion:9s} reverse revisit: accepted {res.accepted}, fitness "
               f"{res.fitness:.3f}, pose error {t[0]:.3f} m {r[0]:.3f} deg; other sequence: "

@@ -9,7 +9,6 @@ recall at 100% precision and average precision per variant.
 
 from __future__ import annotations
 
-import argparse
 import copy
 import os
 import sys
@@ -49,10 +48,7 @@ VARIANTS: list[tuple[str, dict[str, Any], dict[str, Any]]] = [
 
 def main(argv: list[str] | None = None) -> None:
     """Run every variant for both M2DP sign rules and print a Markdown table."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    _common.add_setup_only(ap)
-    args = ap.parse_args(argv)
-    if args.setup_only:
+    if _common.only_setup(__doc__, argv):
         return
     base = load_config("demo.yaml")[1]
     base["runtime"] = {"progress": False, "plots": False}

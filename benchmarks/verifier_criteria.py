@@ -156,6 +156,10 @@ def analyse(paths: list[str]) -> None:
         print(f"\n{p}: {head['drive']}, {len(top1)} queries ({n_loop} with a loop), "
               f"{len(rows)} pairs; median {np.median([r['ms'] for r in rows]):.0f} ms/pair")
         for crit in ("fit_all", "fit_ng", "bidir_ng", "gain_ng"):
+            right = [r[crit] for r in rows if r["pose_ok"]]
+            wrong = [r[crit] for r in rows if not r["pose_ok"]]
+            print(f"  {crit:10s} pose-right pairs: lowest {min(right, default=np.nan):.3f}; "
+                  f"pose-wrong pairs: highest {max(wrong, default=np.nan):.3f}")
             best = None
             for thr in np.unique(np.round([r[crit] for r in rows], 3)):
                 for k in (1, 3):

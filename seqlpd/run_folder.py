@@ -17,12 +17,12 @@ from typing import Any
 
 import yaml
 
+from seqlpd.errors import DataError
+
 
 def check_results_root(out: Path) -> None:
     """Fail before any work if results cannot be written under ``out``: an existing file, a
     folder that cannot be created, or one that is not writable."""
-    from seqlpd.errors import DataError
-
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise DataError(f"--out {out}: a file, not a folder; results go in <out>/<name>/")

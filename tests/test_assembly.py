@@ -10,13 +10,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from seqlpd.assembly import assemble, build_block, from_components, search_policy
+from seqlpd.assembly import assemble, build_block, search_policy
 from seqlpd.config.loader import load_config
 from seqlpd.core.recent import RecentPolicy, travelled_distance
 from seqlpd.errors import ConfigError, InputError
 from seqlpd.online import LoopDetector
 from seqlpd.pipeline import Pipeline
-from tests.online_helpers import DIM, M2DP_64, MATCHER, config, feed, stream
+from tests.online_helpers import DIM, config, detector, feed, stream
 from tests.worlds import PointWorld
 
 DATA = Path(__file__).parent / "data"
@@ -142,18 +142,10 @@ def test_build_block_names_the_bad_key() -> None:
 
 def test_snapshot_restore_continues_the_stream_exactly() -> None:
     _, desc = stream(n_lap=80)
-    whole = from_components(build_block("descriptor", {"type": "m2dp", "params": M2DP_64}),
-                            build_block("matcher", {"type": "seqslam", "params": MATCHER}),
-                            clusterer=build_block("clusterer", {"type": "kmeans_elbow",
-                                                                "params": {"k_max": 8}}),
-                            min_cluster_frames=60, recluster_every=50, recluster="sync")
-    full = LoopDetector.from_assembly(whole)
+    settings = {"min_cluster_frames": 60, "recluster_every": 50, "recluster": "sync"}
+    full = LoopDetector.from_assembly(detector(clusters=True, **settings).assembly)
     expected = feed(full, desc)
-    half = LoopDetector(full.descriptor, build_block("matcher", {"type": "seqslam",
-                                                                 "params": MATCHER}),
-                        clusterer=build_block("clusterer", {"type": "kmeans_elbow",
-                                                            "params": {"k_max": 8}}),
-                        min_cluster_frames=60, recluster_every=50, recluster="sync")
+    half = detector(clusters=True, **settings)
     first = feed(half, desc, stop=150)
     snap = half.snapshot()
     assert len(snap.entries) == 150 and snap.blocks["clusterer"] is not None
@@ -165,11 +157,7 @@ def test_snapshot_restore_continues_the_stream_exactly() -> None:
 def test_recluster_without_waiting_runs_in_the_background() -> None:
     """Was: recluster(wait=False) did nothing."""
     _, desc = stream(n_lap=60)
-    det = LoopDetector(build_block("descriptor", {"type": "m2dp", "params": M2DP_64}),
-                       build_block("matcher", {"type": "seqslam", "params": MATCHER}),
-                       clusterer=build_block("clusterer", {"type": "kmeans_elbow",
-                                                           "params": {"k_max": 8}}),
-                       recluster="manual")
+    det = detector(clusters=True, recluster="manual")
     feed(det, desc, stop=120)
     assert det.clusters is not None and det.clusters.state is None
     det.recluster(wait=False)

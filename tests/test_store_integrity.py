@@ -116,9 +116,20 @@ def test_loads_during_saves_see_one_consistent_map(tmp_path: Path) -> None:
     assert loads > 0
 
 
-def test_load_is_read_only(saved: Path, tmp_path: Path) -> None:
-    import os
+def test_load_is_read_only(saved: Path, tmp_path: Path,
+                           monkeypatch: pytest.MonkeyPatch) -> None:
+    """load opens the map read-only (checked on the connection it asks SQLite for, since a
+    root test run may write to read-only folders anyway) and writes nothing beside it."""
     import stat
+
+    import seqlpd.online.store as store
+
+    opened: list[tuple[str, bool]] = []
+    real = store.sqlite3.connect
+
+    def spy(target: str, *args: object, **kwargs: object) -> sqlite3.Connection:
+        opened.append((str(target), bool(kwargs.get("uri"))))
+        return real(target, *args, **kwargs)  # type: ignore[arg-type]
 
     folder = tmp_path / "ro"
     folder.mkdir()
@@ -126,13 +137,13 @@ def test_load_is_read_only(saved: Path, tmp_path: Path) -> None:
     copy.write_bytes(saved.read_bytes())
     copy.chmod(stat.S_IRUSR)
     folder.chmod(stat.S_IRUSR | stat.S_IXUSR)
+    monkeypatch.setattr(store.sqlite3, "connect", spy)
     try:
-        if os.access(folder, os.W_OK):
-            pytest.skip("running as a user who may write to read-only folders (root)")
         back = LoopDetector.load(copy)
         assert len(back) > 0
     finally:
         folder.chmod(stat.S_IRWXU)
+    assert opened and all(uri and target.endswith("?mode=ro") for target, uri in opened)
     assert sorted(p.name for p in folder.iterdir()) == ["map.sqlite"]
 
 

@@ -82,10 +82,7 @@ class Matcher(Component[P]):
         if dim is not None and len(db) and db.shape[1] != dim:
             raise InputError(f"matcher '{self.name}': database descriptors have dimension "
                              f"{db.shape[1]}, this matcher needs {dim}")
-        if not np.isfinite(db).all():
-            rows = np.flatnonzero(~np.isfinite(db).all(axis=1))
-            raise InputError(f"matcher '{self.name}': {rows.size} database descriptors "
-                             f"contain NaN or inf (first at row {int(rows[0])})")
+        self._check_finite(db, 0)
         self.travelled = self._check_travelled(travelled, len(db), "database")
         self._fit(np.ascontiguousarray(db))
         self.n_db = len(db)
@@ -100,11 +97,7 @@ class Matcher(Component[P]):
         if old == 0 or db.ndim != 2 or len(db) < old or db.shape[1] != self._dim:
             self.fit(db, travelled)
             return
-        new = db[old:]
-        if not np.isfinite(new).all():
-            rows = old + np.flatnonzero(~np.isfinite(new).all(axis=1))
-            raise InputError(f"matcher '{self.name}': {rows.size} database descriptors "
-                             f"contain NaN or inf (first at row {int(rows[0])})")
+        self._check_finite(db[old:], old)
         if self.needs_travelled or travelled is not None:
             t = self._check_travelled(travelled, len(db), "database")
             if t is not None and self.travelled is not None and old and t[old - 1] != \
@@ -156,6 +149,13 @@ class Matcher(Component[P]):
         """Rank entries ``< limit`` (and in ``candidates`` when given: sorted int64, all
         ``< limit``, non-empty) for a validated ``(L, D)`` query; return up to ``k``
         candidates best first and the decision score."""
+
+    def _check_finite(self, rows: np.ndarray, offset: int) -> None:
+        """Database rows (the first at index ``offset``) must hold no NaN or inf."""
+        if not np.isfinite(rows).all():
+            bad = offset + np.flatnonzero(~np.isfinite(rows).all(axis=1))
+            raise InputError(f"matcher '{self.name}': {bad.size} database descriptors "
+                             f"contain NaN or inf (first at row {int(bad[0])})")
 
     def _check_travelled(self, travelled: np.ndarray | None, n: int, what: str
                          ) -> np.ndarray | None:

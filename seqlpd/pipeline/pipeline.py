@@ -62,6 +62,7 @@ class Pipeline:
         self.verification = make_verification(assembly.verifier, assembly.descriptor,
                                               assembly.online)
         self.timer = StageTimer()
+        self._travelled_of: tuple[Dataset[Any] | None, np.ndarray | None] | None = None
 
     @classmethod
     def from_config(cls, source: ConfigSource) -> Pipeline:
@@ -128,8 +129,7 @@ class Pipeline:
         with self.timer.stage("cluster"):
             self.search.build(descriptors, clusters)
         with self.timer.stage("index"):
-            self.matcher.fit(descriptors, travelled=self.travelled(dataset)
-                             if self.matcher.needs_travelled else None)
+            self.matcher.fit(descriptors, travelled=self.matcher_travelled(dataset))
 
     def match_all(self, descriptors: np.ndarray, dataset: Dataset[Any] | None = None
                   ) -> list[MatchResult]:
@@ -140,7 +140,7 @@ class Pipeline:
         w, n = self.matcher.window, len(descriptors)
         k = self.verification.candidates_per_query
         limits = self.recent_limits(n, dataset)
-        travelled = self.travelled(dataset) if self.matcher.needs_travelled else None
+        travelled = self.matcher_travelled(dataset)
         results = []
         for i in tqdm(range(n), desc=f"match ({self.matcher.name})", unit="frame",
                       disable=not self.cfg.runtime.progress, leave=False):
@@ -154,13 +154,25 @@ class Pipeline:
                     query_travelled=None if travelled is None else travelled[lo:i + 1]))
         return results
 
-    def travelled(self, dataset: Dataset[Any] | None) -> np.ndarray:
-        """Metres travelled up to each frame, from the dataset's poses (or positions)."""
-        positions = None if dataset is None else dataset.positions
-        if positions is None:
+    def travelled(self, dataset: Dataset[Any] | None) -> np.ndarray | None:
+        """Metres travelled up to each frame, from the dataset's poses (or positions);
+        None without them. Computed once per dataset: indexing, the recent-frame rule and
+        the matcher all read it."""
+        if self._travelled_of is None or self._travelled_of[0] is not dataset:
+            positions = None if dataset is None else dataset.positions
+            self._travelled_of = (dataset, None if positions is None
+                                  else travelled_distance(np.asarray(positions)))
+        return self._travelled_of[1]
+
+    def matcher_travelled(self, dataset: Dataset[Any] | None) -> np.ndarray | None:
+        """What the matcher needs of :meth:`travelled` (None when it counts frames)."""
+        if not self.matcher.needs_travelled:
+            return None
+        travelled = self.travelled(dataset)
+        if travelled is None:
             raise InputError(f"matcher '{self.matcher.name}' measures sequences in metres "
                              f"(spacing), so the dataset needs poses; this one has none")
-        return travelled_distance(np.asarray(positions))
+        return travelled
 
     def recent_limits(self, n: int, dataset: Dataset[Any] | None) -> np.ndarray:
         """For each of ``n`` frames, how many leading frames it may match."""
@@ -169,8 +181,7 @@ class Pipeline:
         if policy.needs_timestamps:
             times = None if dataset is None else dataset.timestamps
         if policy.needs_travelled:
-            positions = None if dataset is None else dataset.positions
-            travelled = None if positions is None else travelled_distance(positions)
+            travelled = self.travelled(dataset)
         return np.array([policy.limit(i, n, timestamps=times, travelled=travelled,
                                       query_time=None if times is None else float(times[i]),
                                       query_travelled=None if travelled is None

@@ -25,7 +25,8 @@ def stride_points(points: np.ndarray, keep: int, voxel: float = 0.0) -> np.ndarr
     The voxels first make the density even; striding a raw scan alone keeps the dense near
     field and thins the far field to gaps wider than the verifier's inlier distance (on a
     real HDL-64 scan cut to 8,192 points, that lowered a true pair's fitness from 0.90 to
-    0.75). Deterministic, unlike a random subset."""
+    0.75: ``python benchmarks/real_pair.py [--keep-voxel 0]``). Deterministic, unlike a
+    random subset."""
     xyz = np.asarray(points)[:, :3]
     if voxel > 0 and len(xyz):
         from seqlpd.data.submaps import voxel_downsample
