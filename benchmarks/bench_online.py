@@ -73,11 +73,11 @@ class Clock:
 
 
 def online_config(descriptor: str) -> dict[str, Any]:
-    """The demo pipeline (configs/demo.yaml: its matcher, clusterer and search settings) with
+    """The demo pipeline (configs/m2dp.yaml: its matcher, clusterer and search settings) with
     ``descriptor`` swapped in; M2DP keeps the demo's ``sign_rule: skew``."""
     from seqlpd.config.loader import load_config
 
-    cfg = load_config("demo.yaml")[1]
+    cfg = load_config("m2dp.yaml")[1]
     cfg["name"] = f"online_{descriptor}"
     if descriptor != cfg["descriptor"]["type"]:
         cfg["descriptor"] = {"type": descriptor}

@@ -2,8 +2,8 @@
 long synthetic drive (192-d place descriptors along a looping route, 1 m per frame, poses
 given), for a pipeline config.
 
-    python benchmarks/bench_online_growth.py --config demo_metres.yaml --frames 9000
-    python benchmarks/bench_online_growth.py --config demo.yaml --frames 9000
+    python benchmarks/bench_online_growth.py --config m2dp_metres.yaml --frames 9000
+    python benchmarks/bench_online_growth.py --config m2dp.yaml --frames 9000
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ import _common  # noqa: E402
 def main(argv: list[str] | None = None) -> None:
     """Feed the drive frame by frame; print and write the per-segment medians."""
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    ap.add_argument("--config", default="demo_metres.yaml")
+    ap.add_argument("--config", default="m2dp_metres.yaml")
     ap.add_argument("--frames", type=int, default=9000)
     ap.add_argument("--recluster", default="sync", help="online.recluster for the run")
     ap.add_argument("--json", type=Path, default=None)

@@ -80,7 +80,8 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     if args.setup_only:
         return
-    from seqlpd_scancontext import ScanContext, ScanContextMatcher, scan_context_distance
+    from seqlpd.descriptors.scancontext import ScanContext
+    from seqlpd.matching.scancontext import ScanContextMatcher, scan_context_distance
 
     for path in (args.scan, args.other):
         if not path.exists():

@@ -1,7 +1,7 @@
 """Verified closures on simulated drives: pose precision and recall of the default pipeline
 with the ``gicp`` verifier, and the verification time per candidate.
 
-Each drive runs offline through ``configs/demo.yaml`` with ``verifier: gicp`` (its defaults),
+Each drive runs offline through ``configs/m2dp.yaml`` with ``verifier: gicp`` (its defaults),
 which verifies every query's best candidate exactly as the online detector does. A closure is
 right by pose when its relative pose lies within 1 m and 2 degrees of the ground truth's; pose
 recall is the share of loop frames (4 m, 50 frames back) with a pose-right closure.
@@ -42,7 +42,7 @@ def run_drive(spec: str, verifier_params: dict[str, Any], label: str) -> dict[st
     from seqlpd.config.loader import load_config
     from seqlpd.pipeline import Pipeline
 
-    _, cfg = load_config("demo.yaml")
+    _, cfg = load_config("m2dp.yaml")
     cfg["dataset"] = parse_drive(spec)
     cfg["verifier"] = {"type": "gicp", "params": verifier_params}
     cfg["runtime"] = {"progress": False, "plots": False}

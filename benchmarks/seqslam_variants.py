@@ -50,7 +50,7 @@ def main(argv: list[str] | None = None) -> None:
     """Run every variant for both M2DP sign rules and print a Markdown table."""
     if _common.only_setup(__doc__, argv):
         return
-    base = load_config("demo.yaml")[1]
+    base = load_config("m2dp.yaml")[1]
     base["runtime"] = {"progress": False, "plots": False}
     dataset = Pipeline.from_config(base).open_dataset()
     print(f"demo drive: {len(dataset)} frames; machine: {os.cpu_count()} CPUs")

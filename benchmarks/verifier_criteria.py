@@ -1,7 +1,7 @@
 """Which acceptance test a registration verifier should use: candidate criteria measured on
 the candidates a pipeline really proposes, against pose ground truth.
 
-For each query of a simulated drive, the pipeline (``configs/demo.yaml`` unless ``--config``)
+For each query of a simulated drive, the pipeline (``configs/m2dp.yaml`` unless ``--config``)
 proposes its ``--top`` best candidates. Each pair is registered by the ``gicp`` verifier
 (``--headings`` seed yaws on coarse voxels, refined down to its resolution), and these
 statistics of the pose it finds are recorded:
@@ -186,7 +186,7 @@ def main(argv: list[str] | None = None) -> None:
     """Collect one drive's candidate statistics, or analyse collected files."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--drive", help="NAME:SEED, e.g. demo:7 or kitti05:11")
-    ap.add_argument("--config", default="demo.yaml")
+    ap.add_argument("--config", default="m2dp.yaml")
     ap.add_argument("--top", type=int, default=3)
     ap.add_argument("--headings", type=int, default=12)
     ap.add_argument("--max-queries", type=int, default=450)

@@ -1,29 +1,27 @@
-# The default pipeline of `seqlpd demo`: M2DP descriptors, K-means++ with the elbow method,
-# coarse-to-fine search and SeqSLAM sequence matching, on the built-in simulated drive.
-#
-# Two choices differ from the published defaults, both measured on this drive (docs/matching.md):
-# - M2DP signs its PCA axes by skewness (sign_rule: skew): with MATLAB's sign rule the
-#   reverse revisits, two thirds of this drive's loop frames, are almost never recognised;
-# - SeqSLAM runs without local contrast enhancement and scores partial sequences down to 3
-#   frames: over a 10-frame window of a 1 m/frame drive, contrast enhancement flattens the
-#   few metres where a true match lies, and the first frames of a revisit need short windows.
-name: demo_seqlpd_m2dp
+# The default pipeline of `seqlpd demo`, on the built-in simulated drive: Scan Context
+# descriptors (Kim and Kim, IROS 2018) and SeqSLAM sequence matching on Scan Context's own
+# column-shift distance. The sequence is measured in metres along the poses (5 steps 4 m
+# apart, partial sequences down to 2 steps, the candidate's own step weighted twice) and runs
+# around each query's 50 nearest entries by ring key (yaw-invariant, so reverse revisits are
+# candidates too). Recent frames are excluded by 50 frames, the evaluation's gap. Settings
+# chosen on drives along KITTI 05 (seed 11) and 08 (seed 21); figures on other seeds:
+# docs/matching.md.
+name: demo_seqlpd_scancontext
 dataset:
   type: sim
   params: {route: demo, seed: 7}
 descriptor:
-  type: m2dp
-  params: {sign_rule: skew}
-clusterer:
-  type: kmeans_elbow
-  params: {k_min: 2, k_max: 40}
+  type: scancontext
+  params: {num_rings: 20, num_sectors: 60, max_range: 80.0, sensor_height: 2.0}
+clusterer: null
 matcher:
   type: seqslam
-  params: {ds: 10, vmin: 0.8, vmax: 1.2, vstep: 0.1, contrast_window: 0, min_length: 3,
-           exclude_recent: 50}
+  params: {ds: 5, vmin: 0.8, vmax: 1.2, vstep: 0.1, contrast_window: 0, min_length: 2,
+           exclude_recent: 50, spacing: 4.0, max_frames: 60, end_weight: 1.0}
 search:
-  mode: coarse_to_fine
-  top_clusters: 2
+  mode: nearest
+  top_k: 50
+  spread: 2
 evaluation:
   radius: 4.0
   min_gap_frames: 50

@@ -6,9 +6,9 @@
 # turned to a canonical heading; the descriptor reads the point count and the heading rule
 # from the checkpoint. Raw scans have their ground plane removed first (remove_ground), as
 # the training submaps were. On this drive (seed 7, one of its training worlds) it gives max
-# F1 0.706, on the held-out world 300 0.654, below M2DP's 0.848 there (configs/demo.yaml):
-# the model was trained on 20 m submaps, not single scans, so demo.yaml stays the default.
-# Matcher and search settings are those of configs/demo.yaml.
+# F1 0.706, on the held-out world 300 0.654, below M2DP's 0.848 there (configs/m2dp.yaml):
+# the model was trained on 20 m submaps, not single scans, so m2dp.yaml stays the default.
+# Matcher and search settings are those of configs/m2dp.yaml.
 name: seqlpd_lpd_light
 dataset:
   type: sim

@@ -94,7 +94,7 @@ def test_shipped_sweeps_expand() -> None:
 def test_base_file_with_extends(tmp_path: Path) -> None:
     root = Path(__file__).resolve().parents[1] / "configs"
     data = small_sweep(DRIVE)
-    data["base"] = str(root / "demo_single_frame.yaml")
+    data["base"] = str(root / "m2dp_single_frame.yaml")
     data["axes"] = {"matcher.params.exclude_recent": [20, 40]}
     f = tmp_path / "s.yaml"
     f.write_text(yaml.safe_dump(data))

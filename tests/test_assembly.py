@@ -42,21 +42,35 @@ def _rows(closures: list[Any]) -> list[list[Any]]:
     return [[c[0], c[1], round(float(c[2]), 5)] for c in closures]
 
 
+def _same_rows(got: list[list[Any]], gold: list[list[Any]], xy: np.ndarray) -> bool:
+    """Same queries, matches at the same place (within 1 m: the route's laps repeat places
+    exactly, and another CPU's BLAS can flip such a tie) and scores within 6e-4 (M2DP's SVD
+    differs in the last bits between CPUs, which moves these near-zero SeqSLAM scores)."""
+    def same_match(a: int, b: int) -> bool:
+        return a == b or (a >= 0 and b >= 0 and float(np.linalg.norm(xy[a] - xy[b])) < 1.0)
+
+    return len(got) == len(gold) and all(
+        g[0] == w[0] and same_match(g[1], w[1]) and (g[2] == w[2] or abs(g[2] - w[2]) <= 6e-4)
+        for g, w in zip(got, gold, strict=True))
+
+
 def test_closures_are_unchanged_by_the_assembly_layer() -> None:
     gold = json.loads((DATA / "regression_closures.json").read_text())
     world = PointWorld(n_lap=60)
     assert len(world) == gold["n_frames"]
+    xy = np.asarray(world.poses)[:, :2, 3]
     for key, cfg in (("seqslam", REGRESSION), ("single", REGRESSION_SINGLE)):
         res = Pipeline.from_config(cfg).run(world)
         offline = [(r.query, r.best.index if r.best else -1, r.score) for r in res.results]
-        assert _rows(offline) == gold[f"offline_{key}"], key
+        assert _same_rows(_rows(offline), gold[f"offline_{key}"], xy), key
         det = LoopDetector.from_config(cfg)
         online: list[Any] = []
         for i in range(len(world)):
             f = world[i]
             online += det.add(f.points, timestamp=f.timestamp, pose=f.pose)
         det.close()
-        assert _rows([(c.query, c.match, c.score) for c in online]) == gold[f"online_{key}"], key
+        got = _rows([(c.query, c.match, c.score) for c in online])
+        assert _same_rows(got, gold[f"online_{key}"], xy), key
 
 
 def _same_place_stream(n: int = 30) -> np.ndarray:

@@ -32,6 +32,7 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
     "real_kitti": ([], [RESULTS]),
     "bench_online_growth": ([], [RESULTS]),
     "sequence_spacing": ([], [RESULTS]),
+    "m2dp_signs": ([], [RESULTS]),
     "bench_scale": (["--plot", "{tmp}/plot/scale_latency.png"], [RESULTS, "plot"]),
     "bench_verification": (["--drive", "demo:1"], [RESULTS]),
     "verifier_criteria": (["--drive", "demo:1"], [RESULTS]),

@@ -73,9 +73,10 @@ def test_describe_names_a_truncated_file(tmp_path: Path) -> None:
 def test_demo_end_to_end(tmp_path: Path) -> None:
     res = runner.invoke(app, ["demo", "--out", str(tmp_path)])
     assert res.exit_code == 0, res.output
-    seq = json.loads((tmp_path / "demo_seqlpd_m2dp" / "latest" / "metrics.json").read_text())
-    single = json.loads((tmp_path / "demo_single_frame_m2dp" / "latest" /
+    seq = json.loads((tmp_path / "demo_seqlpd_scancontext" / "latest" / "metrics.json").read_text())
+    single = json.loads((tmp_path / "demo_single_frame_scancontext" / "latest" /
                          "metrics.json").read_text())
     assert seq["n_true_loops"] > 100 and seq["n_reverse_loop_queries"] > 50
     assert seq["max_f1"] > single["max_f1"]
-    assert (tmp_path / "demo_seqlpd_m2dp" / "latest" / "pr_curve.png").stat().st_size > 10_000
+    curve = tmp_path / "demo_seqlpd_scancontext" / "latest" / "pr_curve.png"
+    assert curve.stat().st_size > 10_000

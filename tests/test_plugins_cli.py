@@ -15,7 +15,7 @@ from seqlpd.plugins.registry import get_registry
 from tests._plugin_fakes import FakeDist, FakeEntryPoint, Histogram, WrongShape, plugin_module
 
 runner = CliRunner()
-HAS_SC = importlib.util.find_spec("seqlpd_scancontext") is not None
+HAS_HR = importlib.util.find_spec("seqlpd_heightrings") is not None
 
 
 @pytest.fixture
@@ -53,25 +53,24 @@ def test_plugins_table_shows_broken_plugins(fake_eps: list) -> None:
     assert res.exit_code == 0 and "broken plugins" in res.output and "needs libfoo" in res.output
 
 
-@pytest.mark.skipif(not HAS_SC, reason="seqlpd-scancontext is not installed "
-                                       "(pip install ./plugins/seqlpd-scancontext)")
-def test_installed_scancontext_is_listed_and_vanishes_without_its_entry_point(
+@pytest.mark.skipif(not HAS_HR, reason="seqlpd-heightrings is not installed "
+                                       "(pip install ./plugins/seqlpd-heightrings)")
+def test_installed_example_plugin_is_listed_and_vanishes_without_its_entry_point(
         fake_eps: list) -> None:
     from importlib import metadata
 
     fake_eps += [ep for ep in metadata.entry_points(group="seqlpd")]
     get_registry(reload=True)
     listed = json.loads(runner.invoke(app, ["plugins", "--json"]).output)["components"]
-    sc = [c for c in listed if c["name"] == "scancontext"]
-    assert {c["kind"] for c in sc} == {"descriptor", "matcher"}
-    assert {c["distribution"] for c in sc} == {"seqlpd-scancontext"}
-    fake_eps.clear()  # what `pip uninstall seqlpd-scancontext` does to the entry points
+    hr = [c for c in listed if c["name"] == "height_rings"]
+    assert {c["kind"] for c in hr} == {"descriptor"}
+    assert {c["distribution"] for c in hr} == {"seqlpd-heightrings"}
+    fake_eps.clear()  # what `pip uninstall seqlpd-heightrings` does to the entry points
     get_registry(reload=True)
     listed = json.loads(runner.invoke(app, ["plugins", "--json"]).output)["components"]
-    assert not [c for c in listed if c["name"] == "scancontext"]
+    assert not [c for c in listed if c["name"] == "height_rings"]
 
 
-@pytest.mark.skipif(not HAS_SC, reason="seqlpd-scancontext is not installed")
 def test_check_plugin_passes_for_scancontext() -> None:
     get_registry(reload=True)
     res = runner.invoke(app, ["check-plugin", "scancontext", "--json"])

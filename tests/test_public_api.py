@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-PLUGIN_SRC = REPO / "plugins" / "seqlpd-scancontext"
+PLUGIN_SRC = REPO / "plugins" / "seqlpd-heightrings"
 
 #: Modules a plugin may import from. Anything else in seqlpd is internal.
 PUBLIC_MODULES = {"seqlpd", "seqlpd.core", "seqlpd.plugins.hookspecs", "seqlpd.types",

@@ -5,7 +5,7 @@
 name: matcher_params
 description: SeqSLAM ds, velocity band and cluster count on M2DP descriptors of a simulated drive.
 base:
-  extends: ../demo.yaml
+  extends: ../m2dp.yaml
   runtime: {plots: false, progress: false}
 datasets:
   - label: sim_demo_s7

@@ -10,7 +10,7 @@ description: >-
   M2DP, PointNetVLAD and LPD-Light, single-frame vs sequence matching, on held-out
   simulated worlds (a demo-route world and the real KITTI 08 trajectory).
 base:
-  extends: ../demo.yaml
+  extends: ../m2dp.yaml
   runtime: {plots: false, progress: false, batch_size: 16}
 datasets:
   - label: sim_demo_s101

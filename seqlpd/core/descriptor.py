@@ -29,7 +29,9 @@ class DescriptorExtractor(Component[P]):
     * :meth:`relative_yaw`: the yaw between two described scans, as a verifier's seed;
     * :meth:`checkpoint_identity`: what learned state the descriptor loads;
     * :meth:`from_dataset`: descriptors taken from a dataset that carries them;
-    * :meth:`distance`: its own pairwise distance, which matchers then rank by.
+    * :meth:`distance`: its own pairwise distance, which matchers then rank by;
+    * :meth:`key`: a short key whose L2 distance pre-ranks candidates (the ``nearest`` coarse
+      step), for a descriptor whose own distance is costly.
     """
 
     kind: ClassVar[str] = "descriptor"
@@ -78,6 +80,18 @@ class DescriptorExtractor(Component[P]):
     def has_own_distance(self) -> bool:
         """Whether :meth:`distance` is the descriptor's own rather than L2."""
         return type(self).distance is not DescriptorExtractor.distance
+
+    def key(self, descriptors: np.ndarray) -> np.ndarray:
+        """Coarse keys ``(N, D) -> (N, K)`` whose L2 distances pre-rank candidates for the
+        ``nearest`` search before the matcher's own distance ranks them; the default is the
+        descriptor itself (override it when :meth:`distance` is costly or not L2, e.g. Scan
+        Context's rotation-invariant ring keys)."""
+        return np.asarray(descriptors, dtype=np.float32)
+
+    @property
+    def has_key(self) -> bool:
+        """Whether :meth:`key` is the descriptor's own rather than the descriptor itself."""
+        return type(self).key is not DescriptorExtractor.key
 
     def relative_yaw(self, query: np.ndarray, match: np.ndarray) -> float | None:
         """The yaw (radians) of the relative pose that maps the query scan's points into the

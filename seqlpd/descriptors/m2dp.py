@@ -28,6 +28,18 @@ descriptor does not change when the cloud is rotated, for example by 180 degrees
 a road driven the other way. MATLAB's rule ties the sign to the sensor's axes instead. An axis
 whose third moment is numerically zero keeps MATLAB's sign.
 
+``sign_rule="match"`` leaves the sign of the principal axis to match time. Axes 1 and 3 are
+signed by the skew rule and axis 2 completes a right-handed frame (``a2 = a3 x a1``); the
+descriptor holds two variants, that frame and the frame turned half a turn about axis 3 (axes
+1 and 2 negated), ``2 * (p*q + t*l)`` floats. A rigid motion maps right-handed frames onto
+right-handed frames, so two scans of one place give the same pair of variants, in some order,
+whichever way each sensor faced and whether or not the skew rule could decide axis 1.
+:meth:`M2DP.distance` takes the smaller L2 distance between one scan's first variant and
+either variant of the other, and :meth:`M2DP.key` (the mean of the two, which the order does
+not change) serves the nearest-neighbour coarse step. Mirror-image frames are not variants:
+no revisit turns a scene into its mirror image, and each extra variant is one more chance for
+a wrong place to match.
+
 Speed: there is no Python loop over points. Points go through in blocks of ``_BLOCK``
 points, projected onto all planes with one matrix product per axis. Bin indices are computed
 in float32, in work arrays reused from block to block, and counted with one ``np.bincount``
@@ -51,7 +63,9 @@ from seqlpd.core.descriptor import DescriptorExtractor
 from seqlpd.descriptors.threads import single_threaded_blas
 from seqlpd.errors import InputError
 
-SignRule = Literal["matlab", "skew"]
+SignRule = Literal["matlab", "skew", "match"]
+#: With ``sign_rule="match"``: the signs applied to PCA axes 1 and 2, in descriptor order.
+MATCH_FLIPS = ((1.0, 1.0), (-1.0, -1.0))
 
 _BLOCK = 1024  # points per block: the float32 work arrays for 64 planes stay in L2 cache
 # float32 bins are trusted only farther than _AMBIGUOUS (in bin units) from an edge, and only
@@ -235,15 +249,21 @@ def fast_bins(block: np.ndarray, to_u: np.ndarray, to_v: np.ndarray, t: int, l: 
 
 
 def signature_matrix(points: np.ndarray, p: int = 4, q: int = 16, t: int = 16, l: int = 8,  # noqa: E741
-                     sign_rule: SignRule = "matlab") -> np.ndarray:
-    """The ``(p*q, t*l)`` M2DP signature matrix of one ``(N, >=3)`` cloud (counts / N)."""
+                     sign_rule: SignRule = "matlab",
+                     flips: tuple[float, float] = (1.0, 1.0)) -> np.ndarray:
+    """The ``(p*q, t*l)`` M2DP signature matrix of one ``(N, >=3)`` cloud (counts / N);
+    ``flips`` multiplies PCA axes 1 and 2 after the sign rule (``"match"``: the skew rule's
+    axes 1 and 3 and the right-handed axis 2)."""
     xyz = np.asarray(points, dtype=np.float64)[:, :3]
     centred = xyz - xyz.mean(axis=0)
     max_rho = float(np.sqrt(np.max(np.einsum("ij,ij->i", centred, centred))))
     if not max_rho > 0.0:
         raise InputError(f"m2dp: all {len(xyz)} points of the cloud coincide; "
                          f"M2DP needs a cloud with spatial extent")
-    axes = pca_axes(centred, sign_rule)
+    axes = pca_axes(centred, "skew" if sign_rule == "match" else sign_rule)
+    if sign_rule == "match":
+        axes[:, 1] = np.cross(axes[:, 2], axes[:, 0])
+    axes = axes * np.array([flips[0], flips[1], 1.0])
     x_axis, y_axis = plane_axes(p, q)
     # Rotating into the PCA frame and projecting is one linear map per plane.
     to_u = np.ascontiguousarray(axes @ x_axis.T)
@@ -293,8 +313,10 @@ class M2DPParams(ComponentParams):
     l: int = Field(8, ge=1, le=32,  # noqa: E741
                    description="radius bins; edges are squares of linspace(0, sqrt(max_rho))")
     sign_rule: SignRule = Field(
-        "matlab", description="PCA axis signs: 'matlab' (the paper's code) or 'skew' "
-                              "(third-moment signs, rotation-invariant; beyond the paper)")
+        "matlab", description="PCA axis signs: 'matlab' (the paper's code), 'skew' "
+                              "(third-moment signs, rotation-invariant; beyond the paper) or "
+                              "'match' (both right-handed frames kept, resolved by the "
+                              "distance at match time; 2x the length and describe time)")
 
 
 class M2DP(DescriptorExtractor[M2DPParams]):
@@ -305,22 +327,67 @@ class M2DP(DescriptorExtractor[M2DPParams]):
     min_points: ClassVar[int] = 4  # MATLAB's pca returns fewer than 3 axes below this
 
     @property
-    def dim(self) -> int:
-        """``p*q + t*l``: 192 with the defaults."""
+    def base_dim(self) -> int:
+        """``p*q + t*l``, the length of one variant: 192 with the defaults."""
         prm = self.params
         return prm.p * prm.q + prm.t * prm.l
 
-    def signature(self, cloud: np.ndarray) -> np.ndarray:
+    @property
+    def dim(self) -> int:
+        """:attr:`base_dim`, or twice it with ``sign_rule="match"``."""
+        return self.base_dim * self.variants
+
+    @property
+    def variants(self) -> int:
+        """Sign variants per descriptor: 2 with ``sign_rule="match"``, else 1."""
+        return len(MATCH_FLIPS) if self.params.sign_rule == "match" else 1
+
+    def signature(self, cloud: np.ndarray, flips: tuple[float, float] = (1.0, 1.0)
+                  ) -> np.ndarray:
         """The signature matrix ``A`` of one cloud, for inspection."""
         prm = self.params
-        return signature_matrix(cloud, prm.p, prm.q, prm.t, prm.l, prm.sign_rule)
+        return signature_matrix(cloud, prm.p, prm.q, prm.t, prm.l, prm.sign_rule, flips)
 
     def _describe(self, clouds: list[np.ndarray]) -> np.ndarray:
-        sigs = []
+        flips = MATCH_FLIPS[:self.variants]
+        sigs: list[np.ndarray] = []
         with single_threaded_blas():
             for i, cloud in enumerate(clouds):
                 try:
-                    sigs.append(self.signature(cloud))
+                    sigs.extend(self.signature(cloud, f) for f in flips)
                 except InputError as exc:
                     raise InputError(f"cloud {i}: {exc}") from exc
-            return descriptor_from_signatures(np.stack(sigs)).astype(np.float32)
+            desc = descriptor_from_signatures(np.stack(sigs)).astype(np.float32)
+        return desc.reshape(len(clouds), self.dim)
+
+    def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """``(M, dim) x (L, dim) -> (M, L)``: L2, or with ``sign_rule="match"`` the smallest
+        L2 distance from the first variant of one descriptor to any variant of the other
+        (both ways round, so it is symmetric)."""
+        a = np.asarray(a, dtype=np.float64)
+        b = np.asarray(b, dtype=np.float64)
+        if self.variants == 1:
+            return super().distance(a, b)
+        d, v = self.base_dim, self.variants
+        av, bv = a.reshape(len(a), v, d), b.reshape(len(b), v, d)
+        best = np.full((len(a), len(b)), np.inf)
+        for k in range(v):
+            best = np.minimum(best, super().distance(av[:, 0], bv[:, k]))
+            best = np.minimum(best, super().distance(av[:, k], bv[:, 0]))
+        return best
+
+    @property
+    def has_own_distance(self) -> bool:
+        """True with ``sign_rule="match"``: matchers must take the sign-free distance."""
+        return self.variants > 1
+
+    def key(self, descriptors: np.ndarray) -> np.ndarray:
+        """The mean of the sign variants (``sign_rule="match"``): the same for two scans of
+        one place whichever way they faced; else the descriptor itself."""
+        x = np.asarray(descriptors, dtype=np.float32)
+        return x if self.variants == 1 else x.reshape(len(x), self.variants, -1).mean(axis=1)
+
+    @property
+    def has_key(self) -> bool:
+        """True with ``sign_rule="match"``."""
+        return self.variants > 1

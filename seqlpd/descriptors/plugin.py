@@ -7,7 +7,8 @@ from seqlpd.plugins.hookspecs import Register, hookimpl
 
 @hookimpl
 def register_descriptors(register: Register) -> None:
-    """Register M2DP and the learned descriptors (whose torch import is deferred)."""
+    """Register M2DP, Scan Context, BEV and precomputed descriptors, and the learned ones
+    (whose torch import is deferred)."""
     from seqlpd.descriptors.bev_polar import BEVPolar
     from seqlpd.descriptors.learned import (
         LPDLightDescriptor,
@@ -16,8 +17,10 @@ def register_descriptors(register: Register) -> None:
     )
     from seqlpd.descriptors.m2dp import M2DP
     from seqlpd.descriptors.precomputed import Precomputed
+    from seqlpd.descriptors.scancontext import ScanContext
 
     register(M2DP)
+    register(ScanContext)
     register(BEVPolar)
     register(Precomputed)
     register(PointNetVLADDescriptor)

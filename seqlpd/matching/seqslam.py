@@ -8,7 +8,8 @@ For a query made of the last ``ds`` descriptors of a stream:
 3. straight trajectories ending at each candidate row are scored, for velocities
    ``vmin..vmax`` in ``vstep`` steps, and for their negatives when ``reverse`` is on, so a road
    driven the other way is recognised too;
-4. each trajectory's value is its mean enhanced difference; with ``min_length`` the trailing
+4. each trajectory's value is its mean enhanced difference (its newest step, the candidate,
+   weighted ``1 + end_weight``); with ``min_length`` the trailing
    sub-trajectories of ``min_length..ds`` steps are scored as well and the best one counts,
    which lets the first frames of a revisit match before a full window lies inside it.
 
@@ -45,6 +46,9 @@ class SeqSLAMParams(Params):
     uniqueness_window: int | None = Field(None, ge=0, description="rows around the best match "
                                           "excluded from the uniqueness test; None = ds")
     decision: Literal["enhanced", "raw", "margin"] = "enhanced"
+    end_weight: float = Field(0.0, ge=0, description="extra weight of the trajectory's newest "
+                              "step (the candidate itself) in its mean: 0 weighs all steps "
+                              "alike; more pins the match to the frame that looks most alike")
     exclude_recent: int = Field(50, ge=0)
     spacing: float | None = Field(None, gt=0, description="metres between the sequence's "
                                   "steps (needs poses: one config serves any frame spacing, "
@@ -194,7 +198,8 @@ class SeqSLAM(Matcher[SeqSLAMParams]):
         vals = np.where(valid, enhanced, 0.0)[..., ::-1]  # newest first
         ok = np.cumprod(valid[..., ::-1], axis=-1).astype(bool)  # trailing steps all valid
         lengths = np.arange(1, t_len + 1)
-        means = np.cumsum(vals, axis=-1) / lengths
+        w = p.end_weight
+        means = (np.cumsum(vals, axis=-1) + w * vals[..., :1]) / (lengths + w)
         shortest = min(p.min_length or p.ds, t_len)
         means = np.where(ok & (lengths >= shortest), means, np.inf)
         return means.min(axis=-1)

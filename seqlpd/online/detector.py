@@ -27,7 +27,7 @@ from seqlpd.core.descriptor import DescriptorExtractor
 from seqlpd.core.matcher import Matcher
 from seqlpd.errors import InputError
 from seqlpd.export.common import check_pose
-from seqlpd.matching.nearest import nearest_candidates
+from seqlpd.matching.nearest import KeyIndex, coarse_key
 from seqlpd.online.clusters import IncrementalClusters
 from seqlpd.online.inputs import check_timestamp, clean_points
 from seqlpd.online.params import DetectorStats, OnlineClosure
@@ -80,6 +80,8 @@ class LoopDetector:
             assembly.clusterer, top_clusters=p.top_clusters, min_frames=p.min_cluster_frames,
             every=p.recluster_every, mode=p.recluster, delay=p.recluster_delay)
         self.map = MapState(self.descriptor.dim)
+        self.keys = KeyIndex(coarse_key(self.descriptor), assembly.search.top_k,
+                             assembly.search.spread)
         self.closures: list[OnlineClosure] = []
         self.stats = DetectorStats()
         self.map_id = uuid.uuid4().hex
@@ -357,9 +359,8 @@ class LoopDetector:
     def _coarse(self, query: np.ndarray, limit: int) -> np.ndarray | None:
         if self.clusters is not None:
             return self.clusters.candidates(query, limit)
-        s = self.assembly.search
-        if s.nearest:
-            return nearest_candidates(self.map.descriptors, query, limit, s.top_k, s.spread)
+        if self.assembly.search.nearest:
+            return self.keys.candidates(self.map.descriptors, query, limit)
         return None
 
     def _verify(self, candidates: Any, score: float, frame: int, desc: np.ndarray,

@@ -64,6 +64,7 @@ class PoseGroundTruth:
         metrics: dict[str, Any] = m.to_dict()
         metrics["n_loop_pairs"] = len(self.gt.pairs)
         metrics["n_reverse_loop_queries"] = int(np.unique(self.gt.pairs[self.gt.reverse, 0]).size)
+        metrics["by_direction"] = self._by_direction(queries, matches, scores, correct)
         if any(c.relative_pose is not None for c in closures):
             place_ok = self.gt.is_match(np.array([c.query for c in closures], np.int64),
                                         np.array([c.match for c in closures], np.int64))
@@ -71,6 +72,24 @@ class PoseGroundTruth:
                                            place_ok, translation_m=self.cfg.pose_translation_m,
                                            rotation_deg=self.cfg.pose_rotation_deg)
         return Evaluation(metrics, curve, correct, np.asarray(self.gt.pairs))
+
+    def _by_direction(self, queries: np.ndarray, matches: np.ndarray, scores: np.ndarray,
+                      correct: np.ndarray) -> dict[str, dict[str, float | int]]:
+        """Max F1 and recall at 100% precision over the loop queries of one direction (a
+        query with any reverse true pair counts as reverse) and every query without a loop,
+        so a matcher's trade between the two kinds of revisit shows."""
+        has_loop = self.gt.query_has_loop[queries]
+        reverse = np.zeros(len(self.gt.query_has_loop), bool)
+        reverse[self.gt.pairs[self.gt.reverse, 0]] = True
+        out: dict[str, dict[str, float | int]] = {}
+        for name, loops in (("same", has_loop & ~reverse[queries]),
+                            ("reverse", has_loop & reverse[queries])):
+            keep = loops | ~has_loop
+            _, m = evaluate_closures(queries[keep], matches[keep], scores[keep], correct[keep],
+                                     loops[keep])
+            out[name] = {"max_f1": m.max_f1, "recall_at_100_precision": m.recall_at_100_precision,
+                         "n_loop_queries": int(loops.sum())}
+        return out
 
 
 def make_evaluator(dataset: Dataset, cfg: EvaluationConfig) -> NoGroundTruth | PoseGroundTruth:

@@ -22,6 +22,7 @@ from seqlpd.core.descriptor import DescriptorExtractor
 from seqlpd.core.matcher import Matcher
 from seqlpd.core.recent import travelled_distance
 from seqlpd.errors import ConfigError, DataError, InputError
+from seqlpd.matching.nearest import coarse_key
 from seqlpd.pipeline import plots
 from seqlpd.pipeline.evaluation import Evaluation, make_evaluator
 from seqlpd.pipeline.search import make_search
@@ -58,7 +59,8 @@ class Pipeline:
         self.descriptor: DescriptorExtractor[Any] = assembly.descriptor
         self.clusterer = assembly.clusterer
         self.matcher: Matcher[Any] = assembly.matcher
-        self.search = make_search(assembly.search, assembly.clusterer)
+        self.search = make_search(assembly.search, assembly.clusterer,
+                                  coarse_key(assembly.descriptor))
         self.verification = make_verification(assembly.verifier, assembly.descriptor,
                                               assembly.online)
         self.timer = StageTimer()

@@ -9,7 +9,7 @@ import numpy as np
 from seqlpd.assembly import SearchPolicy
 from seqlpd.core.clusterer import Clusterer
 from seqlpd.matching.coarse_to_fine import CoarseToFineIndex
-from seqlpd.matching.nearest import nearest_candidates
+from seqlpd.matching.nearest import KeyFn, KeyIndex
 from seqlpd.types import ClusterResult
 
 
@@ -51,30 +51,32 @@ class CoarseToFineSearch:
 
 
 class NearestSearch:
-    """Each query's ``top_k`` nearest allowed entries, widened by ``spread`` rows."""
+    """Each query's ``top_k`` nearest allowed entries by the descriptor's coarse key, widened
+    by ``spread`` rows."""
 
     clusters: ClusterResult | None = None
 
-    def __init__(self, top_k: int, spread: int) -> None:
-        self.top_k, self.spread = top_k, spread
+    def __init__(self, top_k: int, spread: int, key_fn: KeyFn | None = None) -> None:
+        self.index = KeyIndex(key_fn, top_k, spread)
         self.db = np.zeros((0, 0), np.float32)
-        self.sq = np.zeros(0, np.float32)
 
     def build(self, descriptors: np.ndarray, clusters: ClusterResult | None = None) -> None:
-        """Keep the descriptors and their squared norms."""
+        """Key every descriptor once."""
         self.db = np.ascontiguousarray(descriptors, dtype=np.float32)
-        self.sq = np.einsum("ij,ij->i", self.db, self.db)
+        self.index = KeyIndex(self.index.key_fn, self.index.top_k, self.index.spread)
 
     def candidates(self, query: np.ndarray, limit: int) -> np.ndarray | None:
         """The nearest entries below ``limit``."""
-        return nearest_candidates(self.db, query, limit, self.top_k, self.spread, self.sq)
+        return self.index.candidates(self.db, query, limit)
 
 
-def make_search(policy: SearchPolicy, clusterer: Clusterer[Any] | None
+def make_search(policy: SearchPolicy, clusterer: Clusterer[Any] | None,
+                key_fn: KeyFn | None = None
                 ) -> ExhaustiveSearch | CoarseToFineSearch | NearestSearch:
-    """The search strategy the assembly decided on."""
+    """The search strategy the assembly decided on (``key_fn``: the descriptor's coarse key,
+    for the ``nearest`` search)."""
     if policy.nearest:
-        return NearestSearch(policy.top_k, policy.spread)
+        return NearestSearch(policy.top_k, policy.spread, key_fn)
     if not policy.coarse_to_fine or clusterer is None:
         return ExhaustiveSearch()
     return CoarseToFineSearch(clusterer, policy.top_clusters)

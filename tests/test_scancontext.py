@@ -1,4 +1,4 @@
-"""Tests of the Scan Context plugin: exact cells, distance, yaw, registration, conformance."""
+"""Tests of Scan Context: exact cells, distance, yaw, registration, conformance."""
 
 from __future__ import annotations
 
@@ -7,13 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from seqlpd_scancontext import ScanContext, ScanContextMatcher, ring_keys, scan_context_distance
 
 from seqlpd import ConfigError, InputError
+from seqlpd.descriptors.scancontext import ScanContext, ring_keys
+from seqlpd.matching.scancontext import ScanContextMatcher, scan_context_distance
 
-# This file lives at <repo>/plugins/seqlpd-scancontext/tests/; the data sits beside <repo>.
+# This file lives at <repo>/tests/; the data sits beside <repo>.
 DATA = Path(os.environ.get("SEQLPD_SHARED_DATA",
-                           Path(__file__).resolve().parents[3].parent / "shared" / "data"))
+                           Path(__file__).resolve().parents[1].parent / "shared" / "data"))
 SCANS = DATA / "kitti_scans" / "sequences"
 
 
@@ -146,13 +147,13 @@ def test_bad_input_is_rejected_with_the_expected_shape() -> None:
         ScanContext().describe([np.full((10, 3), np.nan, dtype=np.float32)])
 
 
-def test_registered_through_the_entry_point() -> None:
+def test_registered_as_a_built_in() -> None:
     from seqlpd import get_registry
 
     reg = get_registry(reload=True)
     for kind, cls in (("descriptor", ScanContext), ("matcher", ScanContextMatcher)):
         spec = reg.get(kind, "scancontext")
-        assert spec.cls is cls and spec.distribution == "seqlpd-scancontext"
+        assert spec.cls is cls and spec.distribution == "seqlpd"
 
 
 @pytest.mark.parametrize("cls", [ScanContext, ScanContextMatcher])
@@ -163,16 +164,16 @@ def test_passes_the_conformance_kit(cls: type) -> None:
     assert {r.status for r in results} <= {"pass", "info", "skip"}
 
 
-CONFIG = Path(__file__).resolve().parents[1] / "configs" / "demo_scancontext.yaml"
+CONFIG = Path(__file__).resolve().parents[1] / "configs" / "demo.yaml"
 
 
-def test_example_pipeline_config_validates_with_the_plugin_components() -> None:
+def test_the_default_pipeline_runs_scan_context() -> None:
     from seqlpd import load_config
 
     cfg, resolved = load_config(CONFIG)
     assert resolved["descriptor"]["type"] == "scancontext"
-    assert resolved["matcher"]["type"] == "scancontext"
-    assert resolved["dataset"]["type"] == "sim"  # inherited from the built-in demo.yaml
+    assert resolved["matcher"]["type"] == "seqslam"
+    assert resolved["search"]["mode"] == "nearest"
     assert cfg is not None
 
 

@@ -15,7 +15,8 @@ from typing import ClassVar
 import numpy as np
 from pydantic import Field
 
-from seqlpd import DescriptorExtractor, Params
+from seqlpd.core.component import Params
+from seqlpd.core.descriptor import DescriptorExtractor
 
 logger = logging.getLogger(__name__)
 
@@ -81,7 +82,7 @@ class ScanContext(DescriptorExtractor[ScanContextParams]):
         """Scan Context's own distance, ``(M, R*S) x (L, R*S) -> (M, L)``: 1 minus the mean
         column cosine similarity at the best circular column shift, so sequence matchers
         (SeqSLAM) and the single-frame matcher rank by it instead of L2."""
-        from seqlpd_scancontext.matcher import _unit_columns, shift_distances
+        from seqlpd.matching.scancontext import _unit_columns, shift_distances
 
         r, s = self.shape
         units, valid = _unit_columns(np.asarray(a, dtype=np.float32).reshape(-1, r, s))
@@ -89,10 +90,16 @@ class ScanContext(DescriptorExtractor[ScanContextParams]):
                 for q in np.asarray(b, dtype=np.float32)]
         return np.stack(cols, axis=1) if cols else np.zeros((len(units), 0))
 
+    def key(self, descriptors: np.ndarray) -> np.ndarray:
+        """Ring keys (the mean of each ring): invariant to the sensor's yaw, 20 floats, so the
+        coarse step finds a revisit driven in either direction before the column-shift
+        distance ranks it."""
+        return ring_keys(descriptors, self.params.num_rings)
+
     def relative_yaw(self, query: np.ndarray, match: np.ndarray) -> float | None:
         """The yaw (radians) mapping the query scan into the match scan's frame, from the best
         column shift between the two matrices (a verifier's starting yaw)."""
-        from seqlpd_scancontext.matcher import scan_context_distance
+        from seqlpd.matching.scancontext import scan_context_distance
 
         _, yaw_deg = scan_context_distance(query, match, self.params.num_rings)
         return float(-np.radians(yaw_deg))

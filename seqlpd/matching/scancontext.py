@@ -13,7 +13,10 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from seqlpd import Candidate, InputError, Matcher, Params
+from seqlpd.core.component import Params
+from seqlpd.core.matcher import Matcher
+from seqlpd.errors import InputError
+from seqlpd.types import Candidate
 
 #: Score of a query that has no candidate left: no confidence at all (as seqlpd's matchers do).
 NO_MATCH_SCORE = float("-inf")

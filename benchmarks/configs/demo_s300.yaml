@@ -1,6 +1,0 @@
-# configs/demo.yaml on the held-out simulated world 300 (docs/learned.md, paper pipeline).
-extends: ../../configs/demo.yaml
-name: demo_m2dp_s300
-dataset:
-  type: sim
-  params: {route: demo, seed: 300}
