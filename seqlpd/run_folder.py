@@ -22,12 +22,19 @@ from seqlpd.errors import DataError
 
 def check_results_root(out: Path) -> None:
     """Fail before any work if results cannot be written under ``out``: an existing file, a
-    folder that cannot be created, or one that is not writable."""
+    folder that cannot be created, or one that is not writable. Nothing is created: a run
+    that fails later leaves no empty folder behind."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise DataError(f"--out {out}: a file, not a folder; results go in <out>/<name>/")
+    if not out.exists():
+        base = next(d for d in out.absolute().parents if d.exists())
+        if not base.is_dir():
+            raise DataError(f"--out {out}: {base} is a file, not a folder")
+        if not os.access(base, os.W_OK | os.X_OK):
+            raise DataError(f"--out {out}: cannot create it, {base} is not writable")
+        return
     try:
-        out.mkdir(parents=True, exist_ok=True)
         probe = out / f".seqlpd-write-probe-{os.getpid()}"
         probe.write_text("")
         probe.unlink()
@@ -49,6 +56,8 @@ class RunFolder:
             n += 1
         self.final = final
         self.path = final.with_name(final.name + ".partial")
+        #: the folders this run creates, deepest first: a failed run removes the empty ones
+        self._created = [d for d in (self.path, *self.path.parents) if not d.exists()]
         self.path.mkdir(parents=True)
 
     def write_json(self, name: str, data: Any) -> Path:
@@ -72,6 +81,12 @@ class RunFolder:
             w.writerows(rows)
         return p
 
+    def publish(self, metrics: Any, config: Any) -> Path:
+        """Write ``metrics.json`` and the resolved ``config.yaml``, then :meth:`finish`."""
+        self.write_json("metrics.json", metrics)
+        self.write_yaml("config.yaml", config)
+        return self.finish()
+
     def finish(self) -> Path:
         """Publish the run: rename to its final name and point ``latest`` at it."""
         os.replace(self.path, self.final)
@@ -85,5 +100,11 @@ class RunFolder:
         return self.final
 
     def abandon(self) -> None:
-        """Remove a failed run's partial folder."""
+        """Remove a failed run's partial folder, and the folders above it that the run
+        created when they are left empty."""
         shutil.rmtree(self.path, ignore_errors=True)
+        for folder in self._created[1:]:
+            try:
+                folder.rmdir()
+            except OSError:  # not empty: another run writes there too
+                break

@@ -33,6 +33,8 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
     "bench_online_growth": ([], [RESULTS]),
     "sequence_spacing": ([], [RESULTS]),
     "m2dp_signs": ([], [RESULTS]),
+    "bench_pose_graph": ([], [RESULTS]),
+    "bench_slam": ([], [RESULTS]),
     "bench_scale": (["--plot", "{tmp}/plot/scale_latency.png"], [RESULTS, "plot"]),
     "bench_verification": (["--drive", "demo:1"], [RESULTS]),
     "verifier_criteria": (["--drive", "demo:1"], [RESULTS]),

@@ -10,8 +10,8 @@ descriptor:
   params: {weight: intensity}
 matcher:
   type: seqslam
-  params: {ds: 10, vmin: 0.8, vmax: 1.2, vstep: 0.1, contrast_window: 0, min_length: 3,
-           exclude_recent: 50}
+  params: {ds: 5, vmin: 0.8, vmax: 1.2, vstep: 0.1, contrast_window: 0, min_length: 2,
+           exclude_recent: 50, spacing: 4.0, max_frames: 60, end_weight: 1.0}  # demo.yaml's
 search:
   mode: nearest
   top_k: 50

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from seqlpd.errors import SeqlpdError
+from seqlpd.cli.common import os_errors_named, user_errors
 
 logger = logging.getLogger(__name__)
 
@@ -65,7 +65,7 @@ def register(app: typer.Typer) -> None:
             params["published_tr"] = True
         if partial:
             params["partial"] = True
-        try:
+        with user_errors(), os_errors_named():
             pos, heading, t = ground_truth_inputs(data, times, params)
             res = loop_ground_truth(pos, radius=radius, min_gap_frames=min_gap_frames,
                                     min_gap_seconds=min_gap_seconds, timestamps=t,
@@ -76,8 +76,5 @@ def register(app: typer.Typer) -> None:
             for (q, m), d, r in zip(res.pairs, res.distance, res.reverse, strict=True):
                 w.writerow([int(q), int(m), f"{d:.3f}", "reverse" if r else "same"])
             atomic_write_text(out, buf.getvalue())  # a kill mid-write keeps the old file
-        except (SeqlpdError, OSError) as exc:
-            typer.echo(f"error: {exc}", err=True)
-            raise typer.Exit(code=2) from exc
         typer.echo(f"{len(res.pairs)} loop pairs, {res.n_loop_frames} of {len(res.positions)} "
                    f"frames revisit a place ({int(res.reverse.sum())} reverse pairs) -> {out}")

@@ -11,6 +11,7 @@ import logging
 import typer
 
 from seqlpd._version import __version__
+from seqlpd.cli.common import DEBUG_ENV, SeqlpdGroup, set_debug
 
 #: Modules that add commands to the app, in the order they appear in ``--help``.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -21,9 +22,10 @@ COMMAND_MODULES: tuple[str, ...] = (
     "seqlpd.cli.synth",
     "seqlpd.cli.ablate",
     "seqlpd.cli.train",
+    "seqlpd.cli.slam",
 )
 
-app = typer.Typer(name="seqlpd", no_args_is_help=True, add_completion=False,
+app = typer.Typer(name="seqlpd", cls=SeqlpdGroup, no_args_is_help=True, add_completion=False,
                   help="LiDAR loop-closure detection and place recognition (SeqLPD and beyond).")
 
 
@@ -43,7 +45,10 @@ def _main(
                                  help="Show the version and which optional backends import."),
     verbose: int = typer.Option(0, "--verbose", "-v", count=True,
                                 help="More logging: -v info, -vv debug."),
+    debug: bool = typer.Option(False, "--debug", help="On an error, print the traceback "
+                               f"above its one-line message (or set {DEBUG_ENV}=1)."),
 ) -> None:
+    set_debug(debug)
     level = logging.WARNING - 10 * min(verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
 

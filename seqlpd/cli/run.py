@@ -8,7 +8,8 @@ from typing import Any
 import numpy as np
 import typer
 
-from seqlpd.cli.common import user_errors
+from seqlpd.cli.common import check_output_file, user_errors
+from seqlpd.errors import ConfigError, DataError
 
 DEMO_CONFIGS = ("demo.yaml", "demo_single_frame.yaml")
 
@@ -50,6 +51,11 @@ def run_cmd(
     """Run a pipeline and write its results under OUT/<name>/<timestamp>/."""
     from seqlpd.pipeline import Pipeline
 
+    if not online and (threshold is not None or verifier is not None):
+        with user_errors():
+            flag = "--threshold" if threshold is not None else "--verifier"
+            raise ConfigError(f"{flag} applies to --online runs only; an offline run takes "
+                              f"its verifier from the config and reports every threshold")
     if online:
         from seqlpd.online.stream import run_online
 
@@ -97,7 +103,6 @@ def describe_cmd(
     from seqlpd.assembly import build_block
     from seqlpd.config.schema import ComponentBlock
     from seqlpd.data.formats import read_points
-    from seqlpd.errors import ConfigError
 
     with user_errors():
         params: dict[str, Any] = {}
@@ -106,12 +111,18 @@ def describe_cmd(
             if not sep or not key:
                 raise ConfigError(f"--set expects key=value, got {item!r}")
             params[key] = yaml.safe_load(value)
+        check_output_file(out)
         extractor = build_block("descriptor", ComponentBlock(type=descriptor, params=params))
         clouds = [read_points(f) for f in files]
         desc = extractor.describe(clouds)
         tmp = out.with_name(out.name + ".tmp.npy")
-        np.save(tmp, desc)
-        tmp.replace(out)
+        try:
+            np.save(tmp, desc)
+            tmp.replace(out)
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            raise DataError(f"--out {out}: cannot write the descriptors ({exc.strerror or exc})"
+                            ) from exc
     typer.echo(f"wrote {desc.shape[0]}x{desc.shape[1]} descriptors to {out}")
 
 

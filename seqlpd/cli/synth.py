@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import typer
 
-from seqlpd.errors import SeqlpdError
+from seqlpd.cli.common import user_errors
 
 
 def register(app: typer.Typer) -> None:
@@ -29,11 +28,8 @@ def register(app: typer.Typer) -> None:
         """Simulate a drive through a procedural world (or along a real KITTI trajectory)."""
         from seqlpd.sim import simulate
 
-        try:
+        with user_errors():
             folder = simulate(seed, frames, out, route=route, trajectory=trajectory,
                               sensor=sensor, workers=workers, overwrite=overwrite)
-        except SeqlpdError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            raise typer.Exit(code=2) from exc
         n = len(list((folder / "velodyne").glob("*.bin")))
         typer.echo(f"wrote {n} scans to {folder}")

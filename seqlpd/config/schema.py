@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import ConfigDict, Field, model_validator
 
-from seqlpd.core.component import Params
+from seqlpd.core.component import NoBoolNumbers, Params
 
 
-class _Strict(BaseModel):
+class _Strict(NoBoolNumbers):
     model_config = ConfigDict(extra="forbid")
 
 
@@ -47,8 +47,10 @@ class OnlineParams(Params):
     arguments). The ``exclude_*`` settings are the recent-frame rule of both modes: an
     offline run applies them too, so the two agree on which frames a query may match."""
 
-    threshold: float | None = Field(None, description="accept a match whose score reaches "
-                                    "this; None = every best match goes to the verifier")
+    threshold: float | None = Field(None, allow_inf_nan=False,
+                                    description="accept a match whose score reaches this (a "
+                                    "finite number); None = every best match goes to the "
+                                    "verifier")
     exclude_recent: int | None = Field(None, ge=0, description="newest frames a query may not "
                                        "match; None = the matcher's own exclude_recent")
     exclude_seconds: float | None = Field(None, ge=0, description="also exclude frames newer "

@@ -13,15 +13,38 @@ its base class, and ``self.params.<field>`` type-checks::
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Generic, TypeVar, cast, get_args
+import types
+from typing import Any, ClassVar, Generic, TypeVar, Union, cast, get_args, get_origin
 
-from pydantic import BaseModel, ConfigDict, ValidationError
+import numpy as np
+from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo, field_validator
 
 from seqlpd.errors import ConfigError, did_you_mean
 
 
-class Params(BaseModel):
-    """Base of every component's parameter schema. Unknown keys are rejected."""
+def _numbers_only(annotation: Any) -> bool:
+    """Whether a field takes ints or floats (optionally None) but not booleans."""
+    union = get_origin(annotation) in (Union, types.UnionType)
+    args = get_args(annotation) if union else (annotation,)
+    return any(a in (int, float) for a in args) and not any(a in (bool, Any) for a in args)
+
+
+class NoBoolNumbers(BaseModel):
+    """A schema whose int and float fields refuse booleans: pydantic alone reads ``ds: true``
+    as 1 and ``radius: false`` as 0.0."""
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bool_numbers(cls, value: Any, info: ValidationInfo) -> Any:
+        field = cls.model_fields.get(info.field_name or "")
+        if isinstance(value, (bool, np.bool_)) and field and _numbers_only(field.annotation):
+            raise ValueError(f"expected a number, not the boolean {value}")
+        return value
+
+
+class Params(NoBoolNumbers):
+    """Base of every component's parameter schema. Unknown keys are rejected, and so are
+    booleans given for numbers."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
 

@@ -158,10 +158,16 @@ def read_pcd(path: str | os.PathLike[str]) -> np.ndarray:
 def _declared_points(header: dict[str, list[str]], path: Path) -> int:
     try:
         if "POINTS" in header:
-            return int(header["POINTS"][0])
-        return int(header["WIDTH"][0]) * int(header.get("HEIGHT", ["1"])[0])
+            n = int(header["POINTS"][0])
+        else:
+            n = int(header["WIDTH"][0]) * int(header.get("HEIGHT", ["1"])[0])
     except (KeyError, IndexError, ValueError) as exc:
         raise DataError(f"{path}: PCD header lacks a valid POINTS or WIDTH/HEIGHT") from exc
+    if n < 0:
+        key = "POINTS" if "POINTS" in header else "WIDTH x HEIGHT"
+        raise DataError(f"{path}: PCD header declares {key} {n}; a point count must be 0 or "
+                        f"more")
+    return n
 
 
 def _read_pcd_ascii(body: bytes, dtype: np.dtype, n: int, path: Path) -> np.ndarray:
@@ -206,6 +212,8 @@ def read_points(path: str | os.PathLike[str]) -> np.ndarray:
         raise DataError(f"{p}: a folder, not a scan file")
     try:
         points: np.ndarray = readers[ext](p)
+    except DataError:
+        raise  # already names the file and the fault (DataError is a ValueError too)
     except (ValueError, IndexError, KeyError, TypeError, OverflowError) as exc:
         raise DataError(f"{p}: malformed {ext[1:].upper()} file ({type(exc).__name__}: "
                         f"{exc})") from exc

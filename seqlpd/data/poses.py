@@ -36,6 +36,12 @@ def read_kitti_poses(path: str | os.PathLike[str]) -> np.ndarray:
         if len(vals) not in (12, 16):
             raise DataError(f"{p}: line {lineno} has {len(vals)} numbers; a KITTI pose has 12 "
                             f"(3x4 row-major) or 16 (4x4)")
+        if len(vals) == 16 and not np.allclose(vals[12:], [0.0, 0.0, 0.0, 1.0], rtol=0,
+                                               atol=1e-6):
+            raise DataError(f"{p}: line {lineno} is a 4x4 pose whose bottom row is "
+                            f"{' '.join(f'{v:g}' for v in vals[12:])}, not 0 0 0 1; a pose is "
+                            f"a rotation and a translation (or give the 12 numbers of its "
+                            f"3x4 top rows)")
         rows.append(vals[:12])
     if not rows:
         raise DataError(f"{p}: poses file is empty")

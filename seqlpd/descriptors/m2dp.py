@@ -60,6 +60,7 @@ from pydantic import Field
 
 from seqlpd.core.component import Params as ComponentParams
 from seqlpd.core.descriptor import DescriptorExtractor
+from seqlpd.descriptors.scaling import unit_scaled
 from seqlpd.descriptors.threads import single_threaded_blas
 from seqlpd.errors import InputError
 
@@ -254,14 +255,16 @@ def signature_matrix(points: np.ndarray, p: int = 4, q: int = 16, t: int = 16, l
     """The ``(p*q, t*l)`` M2DP signature matrix of one ``(N, >=3)`` cloud (counts / N);
     ``flips`` multiplies PCA axes 1 and 2 after the sign rule (``"match"``: the skew rule's
     axes 1 and 3 and the right-handed axis 2)."""
-    xyz = np.asarray(points, dtype=np.float64)[:, :3]
-    centred = xyz - xyz.mean(axis=0)
+    # Tiny (denormal) or huge coordinates: rescaled exactly, before and after centring.
+    xyz = unit_scaled(np.asarray(points, dtype=np.float64)[:, :3])
+    centred = unit_scaled(xyz - xyz.mean(axis=0))
     max_rho = float(np.sqrt(np.max(np.einsum("ij,ij->i", centred, centred))))
     if not max_rho > 0.0:
         raise InputError(f"m2dp: all {len(xyz)} points of the cloud coincide; "
                          f"M2DP needs a cloud with spatial extent")
     axes = pca_axes(centred, "skew" if sign_rule == "match" else sign_rule)
     if sign_rule == "match":
+        axes[:, 2] = pca_axes(centred, "matlab")[:, 2]
         axes[:, 1] = np.cross(axes[:, 2], axes[:, 0])
     axes = axes * np.array([flips[0], flips[1], 1.0])
     x_axis, y_axis = plane_axes(p, q)

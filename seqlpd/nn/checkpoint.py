@@ -7,6 +7,7 @@ non-tensor entries as JSON in the metadata. Files are written atomically.
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 from dataclasses import dataclass, field
@@ -118,15 +119,44 @@ def load_checkpoint(path: str | os.PathLike[str], *, architecture: str | None = 
     if meta.get("version", 0) > VERSION:
         raise DataError(f"checkpoint {p} has format version {meta['version']}; this seqlpd "
                         f"reads up to {VERSION}: upgrade seqlpd")
-    ck = Checkpoint(meta["architecture"], dict(meta.get("arch_params", {})), meta["state_dict"],
-                    dict(meta.get("config", {})), dict(meta.get("metrics", {})),
-                    dict(meta.get("extra", {})))
+    ck = _checked(meta, p)
     if architecture is not None and ck.architecture != architecture:
         raise DataError(f"checkpoint {p} holds a '{ck.architecture}' model, not "
                         f"'{architecture}'; use the '{ck.architecture}' descriptor or "
                         f"another checkpoint")
-    dim = int(ck.arch_params.get("output_dim", 256))
+    dim = ck.arch_params.get("output_dim", 256)
+    if not isinstance(dim, int) or isinstance(dim, bool):
+        raise DataError(f"checkpoint {p}: arch_params.output_dim is {dim!r}, not a whole number")
     if output_dim is not None and dim != output_dim:
         raise DataError(f"checkpoint {p} gives {dim}-d descriptors but output_dim={output_dim} "
                         f"was asked; set output_dim: {dim} or use another checkpoint")
     return ck
+
+
+def _checked(meta: dict[str, Any], p: Path) -> Checkpoint:
+    """The entries of a loaded checkpoint dict, each checked; errors name the file and entry."""
+    arch = meta.get("architecture")
+    if not isinstance(arch, str) or arch not in ARCHITECTURES:
+        what = ("has no 'architecture' entry" if arch is None else
+                f"has architecture {arch!r}, which this seqlpd does not know"
+                f"{did_you_mean(str(arch), ARCHITECTURES)}")
+        raise DataError(f"checkpoint {p} {what}; valid: {', '.join(ARCHITECTURES)}")
+    sd = meta.get("state_dict")
+    if not isinstance(sd, dict) or not all(isinstance(v, torch.Tensor) for v in sd.values()):
+        raise DataError(f"checkpoint {p}: 'state_dict' is missing or not a mapping of names to "
+                        f"tensors (got {type(sd).__name__})")
+    parts: dict[str, dict[str, Any]] = {}
+    for key in ("arch_params", "config", "metrics", "extra"):
+        value = meta.get(key, {})
+        if not isinstance(value, dict):
+            raise DataError(f"checkpoint {p}: '{key}' is a {type(value).__name__}, expected a "
+                            f"mapping")
+        parts[key] = dict(value)
+    cls, fixed = ARCHITECTURES[arch]
+    try:
+        inspect.signature(cls).bind(**{**parts["arch_params"], **fixed})
+    except TypeError as exc:
+        raise DataError(f"checkpoint {p}: arch_params {parts['arch_params']} do not fit "
+                        f"architecture '{arch}' ({exc})") from exc
+    return Checkpoint(arch, parts["arch_params"], sd, parts["config"], parts["metrics"],
+                      parts["extra"])

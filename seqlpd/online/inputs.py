@@ -21,6 +21,10 @@ def check_timestamp(t: Any) -> float:
     """A finite scalar number of seconds."""
     if np.ndim(t) != 0:
         raise InputError(f"timestamp must be one number of seconds, got shape {np.shape(t)}")
+    # float() would read "12.5" and True, and drop the imaginary part of a complex number.
+    if isinstance(t, (str, bytes)) or np.asarray(t).dtype.kind in "bcUSV":
+        raise InputError(f"timestamp must be a real number of seconds, got "
+                         f"{type(t).__name__} {t!r}")
     try:
         ts = float(t)
     except (TypeError, ValueError) as exc:

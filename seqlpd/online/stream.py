@@ -85,9 +85,7 @@ def run_online(config: ConfigSource, data: str | Path | None, out: Path, *,
                              "p95": float(np.percentile(ms, 95))}}
         if dataset.poses is not None:
             metrics.update(closure_metrics(closures, dataset, cfg.evaluation))
-        folder.write_json("metrics.json", metrics)
-        folder.write_yaml("config.yaml", resolved)
-        return folder.finish(), metrics
+        return folder.publish(metrics, resolved), metrics
     except BaseException:
         folder.abandon()
         raise

@@ -114,15 +114,29 @@ class Pipeline:
         bar = tqdm(total=n, desc=f"describe ({self.descriptor.name})", unit="frame",
                    disable=not self.cfg.runtime.progress, leave=False)
         for start in range(0, n, bs):
-            frames = [dataset[i] for i in range(start, min(n, start + bs))]
+            frames = [_read_frame(dataset, i) for i in range(start, min(n, start + bs))]
             with self.timer.stage("describe_batch"):
-                out[start:start + len(frames)] = self.descriptor.describe(
-                    [f.points for f in frames])
+                try:
+                    out[start:start + len(frames)] = self.descriptor.describe(
+                        [f.points for f in frames])
+                except InputError:
+                    self._name_bad_frame(dataset, start, frames)
+                    raise
             bar.update(len(frames))
         bar.close()
         per_batch = self.timer.samples.pop("describe_batch")
         self.timer.add("describe", float(np.sum(per_batch)), n)
         return out
+
+    def _name_bad_frame(self, dataset: Dataset[Any], start: int, frames: list[Any]) -> None:
+        """Describe a failed batch's frames one by one; raise naming the first that fails."""
+        for i, f in enumerate(frames, start=start):
+            try:
+                self.descriptor.describe([f.points])
+            except InputError as exc:
+                files = getattr(dataset, "files", None)
+                where = f" ({files[i]})" if isinstance(files, list) else ""
+                raise InputError(f"frame {i}{where}: {exc}") from exc
 
     def build_index(self, descriptors: np.ndarray, clusters: ClusterResult | None = None,
                     dataset: Dataset[Any] | None = None) -> None:
@@ -266,6 +280,14 @@ class Pipeline:
         pairs = np.stack([queries, matches], 1)
         plots.plot_trajectory(dataset.poses[:, :2, 3], ev.true_pairs, pairs[acc & ev.correct],
                               pairs[acc & ~ev.correct], path / "trajectory.png")
+
+
+def _read_frame(dataset: Dataset[Any], index: int) -> Any:
+    """``dataset[index]``; a DataError (an unreadable or all-NaN scan) names the frame."""
+    try:
+        return dataset[index]
+    except DataError as exc:
+        raise DataError(f"frame {index}: {exc}") from exc
 
 
 def _arrays(results: list[MatchResult]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -1,0 +1,78 @@
+"""``seqlpd slam`` on simulated drives: KISS-ICP alone (the odometry of the same run) against
+the corrected trajectory, closures found and right (1 m / 2 degrees), time per scan.
+
+Each drive is ``NAME:SEED[:STRIDE[:SENSOR]]``, e.g. ``kitti00:702:3:vlp16`` (every third
+scan, about 3 m apart). KISS-SLAM is not run here: it needs open3d and map_closures, whose
+numpy pin conflicts with seqlpd's environment.
+
+    python benchmarks/bench_slam.py --drive kitti00:702:3 --drive kitti08:704:3
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common
+from verifier_criteria import parse_drive
+
+
+def drive_block(spec: str) -> dict[str, Any]:
+    """``NAME:SEED[:STRIDE[:SENSOR]]`` -> a sim dataset block."""
+    parts = spec.split(":")
+    block = parse_drive(":".join(parts[:2]))
+    if len(parts) > 2:
+        block["params"]["stride"] = int(parts[2])
+    if len(parts) > 3:
+        block["params"]["sensor"] = parts[3]
+    return block
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run ``seqlpd slam``'s loop on each drive; print and write one row per drive."""
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("--drive", action="append", default=None, help="NAME:SEED[:STRIDE[:SENSOR]]")
+    ap.add_argument("--config", default="demo.yaml")
+    ap.add_argument("--json", type=Path, default=None)
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    drives = args.drive or ["demo:701"]
+    for d in drives:
+        drive_block(d)
+    out = _common.prepare_output(args.json or _common.RESULTS / "slam.json")
+    if args.setup_only:
+        return
+    from seqlpd.config.loader import load_config
+    from seqlpd.slam.run import run_slam
+
+    print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
+    rows: list[dict[str, Any]] = []
+    for spec in drives:
+        _, cfg = load_config(args.config)
+        cfg["dataset"] = drive_block(spec)
+        cfg["runtime"] = {"progress": False, "plots": False}
+        with tempfile.TemporaryDirectory() as tmp:
+            _, m = run_slam(cfg, None, Path(tmp))
+        ms = m["ms_per_scan"]
+        rows.append({"drive": spec, **{k: m[k] for k in (
+            "n_frames", "n_closures", "n_closures_right", "ate_odometry_m", "ate_corrected_m",
+            "wall_s")}, "ms_per_scan_median": ms["total"]["median"],
+            "ms_per_scan_mean": ms["total"]["mean"]})
+        r = rows[-1]
+        print(f"{spec}: {r['n_frames']} scans, ATE KISS-ICP {r['ate_odometry_m']:.2f} m, "
+              f"seqlpd slam {r['ate_corrected_m']:.2f} m; {r['n_closures']} closures, "
+              f"{r['n_closures_right']} right; {r['ms_per_scan_median']:.0f} ms/scan median, "
+              f"{r['ms_per_scan_mean']:.0f} mean", flush=True)
+    out.write_text(json.dumps(rows, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()

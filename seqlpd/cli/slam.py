@@ -1,0 +1,38 @@
+"""``seqlpd slam``: odometry, verified closures and a pose graph over a dataset."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from seqlpd.cli.common import user_errors
+
+
+def slam_cmd(
+    config: str = typer.Argument("demo.yaml", help="pipeline YAML (path or built-in name); "
+                                 "its verifier is gicp unless it names one"),
+    data: str | None = typer.Option(None, "--data", help="dataset path, overrides the config"),
+    out: Path = typer.Option(Path("results"), "--out", help="results root folder"),
+    frames: int | None = typer.Option(None, "--frames", help="only the first N scans"),
+    max_range: float = typer.Option(100.0, "--max-range", help="odometry: farthest point used, "
+                                    "metres"),
+) -> None:
+    """KISS-ICP odometry, seqlpd's verified closures and a GTSAM pose graph; writes the
+    corrected and the odometry trajectories under OUT/<name>_slam/<timestamp>/."""
+    from seqlpd.slam.run import run_slam
+
+    with user_errors():
+        folder, m = run_slam(config, data, out, frames=frames, max_range=max_range)
+    ate = ""
+    if "ate_corrected_m" in m:
+        ate = (f"; ATE odometry {m['ate_odometry_m']:.2f} m, corrected "
+               f"{m['ate_corrected_m']:.2f} m")
+    typer.echo(f"{m['n_closures']} verified closures over {m['n_frames']} scans, "
+               f"{m['ms_per_scan']['total']['median']:.0f} ms/scan median{ate}; "
+               f"results in {folder}")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the command to the app."""
+    app.command("slam")(slam_cmd)

@@ -1,0 +1,195 @@
+"""A pose graph for a SLAM front end: odometry edges from the caller's poses, loop edges from
+verified closures, optimised with GTSAM (Levenberg-Marquardt) under a robust kernel.
+
+Keyframe ``i`` holds the sensor-to-world pose ``T_i``. An odometry edge between consecutive
+keyframes is the front end's relative motion ``inv(T_{i-1}) @ T_i``; a loop edge is a
+closure's ``relative_pose``, which maps query points into the match frame, i.e. it measures
+``inv(T_match) @ T_query``.
+
+A wrong closure must not drag the map apart. The default, ``kernel: gnc``, optimises with
+graduated non-convexity (GTSAM's ``GncLMOptimizer``, truncated least squares): it starts from
+the convex problem and tightens the loss step by step, so a loop edge whose pose disagrees
+with the rest of the graph ends with weight 0, while the odometry edges are known inliers.
+A fixed Cauchy or Huber kernel (``kernel: cauchy``/``huber``, ``kernel_width`` sigmas) is the
+cheaper alternative; it also down-weights the *true* closures of a trajectory that has drifted
+by many sigmas, which is why it is not the default.
+
+GTSAM is imported when a graph is built, so ``import seqlpd`` stays light and the class can be
+named without the extra installed. Every input is checked before the graph changes: a rejected
+pose or closure leaves it exactly as it was.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from seqlpd.errors import ConfigError, InputError
+from seqlpd.export.common import check_pose
+
+logger = logging.getLogger(__name__)
+
+
+class PoseGraphParams(BaseModel):
+    """Noise and kernel of the pose graph (sigmas: radians for rotation, metres for
+    translation)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    odometry_rotation_sigma: float = Field(0.005, gt=0, description="per keyframe, radians")
+    odometry_translation_sigma: float = Field(0.1, gt=0, description="per keyframe, metres")
+    loop_rotation_sigma: float = Field(0.02, gt=0, description="radians")
+    loop_translation_sigma: float = Field(0.2, gt=0, description="metres")
+    kernel: Literal["gnc", "cauchy", "huber"] = "gnc"
+    kernel_width: float = Field(1.0, gt=0, description="cauchy/huber: in sigmas (whitened "
+                                "residual)")
+    inlier_probability: float = Field(0.99, gt=0, lt=1, description="gnc: a loop edge whose "
+                                      "chi-square residual is below this quantile is an "
+                                      "inlier")
+    max_iterations: int = Field(100, ge=1)
+
+
+def _missing_gtsam(exc: ImportError) -> InputError:
+    return InputError("the pose graph needs GTSAM: pip install 'seqlpd[slam]' (PyPI gtsam)")
+
+
+class PoseGraph:
+    """Keyframe poses, odometry and loop edges, and the corrected trajectory."""
+
+    def __init__(self, params: PoseGraphParams | None = None, **overrides: Any) -> None:
+        try:
+            import gtsam
+        except ImportError as exc:
+            raise _missing_gtsam(exc) from exc
+        try:
+            self.params = PoseGraphParams.model_validate(
+                {**(params or PoseGraphParams()).model_dump(), **overrides})
+        except ValidationError as exc:
+            raise ConfigError(f"pose graph parameters: {exc}") from exc
+        self._gtsam = gtsam
+        self.graph = gtsam.NonlinearFactorGraph()
+        self.odometry: list[np.ndarray] = []  # the caller's poses, as given
+        self.loops: list[tuple[int, int, np.ndarray]] = []
+        self._estimate = np.zeros((0, 4, 4))  # corrected poses (odometry-propagated tail)
+        self.loop_weights = np.zeros(0)
+        """gnc: each loop edge's final weight (1 inlier, 0 rejected), after :meth:`optimize`."""
+        p = self.params
+        self._odo_noise = gtsam.noiseModel.Diagonal.Sigmas(np.array(
+            [p.odometry_rotation_sigma] * 3 + [p.odometry_translation_sigma] * 3))
+        base = gtsam.noiseModel.Diagonal.Sigmas(np.array(
+            [p.loop_rotation_sigma] * 3 + [p.loop_translation_sigma] * 3))
+        self._loop_noise: Any = base
+        if p.kernel != "gnc":
+            est = gtsam.noiseModel.mEstimator
+            kernel = (est.Cauchy if p.kernel == "cauchy" else est.Huber).Create(p.kernel_width)
+            self._loop_noise = gtsam.noiseModel.Robust.Create(kernel, base)
+        self._known_inliers: list[int] = []  # factor indices: the prior and odometry edges
+        self._loop_factors: list[int] = []
+
+    def __len__(self) -> int:
+        return len(self.odometry)
+
+    @property
+    def poses(self) -> np.ndarray:
+        """``(N, 4, 4)`` corrected keyframe poses: the last optimisation's, and keyframes
+        added since then carried on from it by their odometry."""
+        return self._estimate.copy()
+
+    @property
+    def correction(self) -> float:
+        """How far the newest corrected pose lies from the caller's, metres (the drift the
+        loop edges have removed so far)."""
+        if not self.odometry:
+            return 0.0
+        return float(np.linalg.norm(self._estimate[-1, :3, 3] - self.odometry[-1][:3, 3]))
+
+    def add_pose(self, pose: np.ndarray) -> int:
+        """Append a keyframe at the front end's pose; returns its index."""
+        t = check_pose(pose, what=f"pose graph: keyframe {len(self)}")
+        g = self._gtsam
+        i = len(self)
+        if i == 0:
+            anchor = g.noiseModel.Isotropic.Sigma(6, 1e-6)  # the first keyframe stays put
+            self._known_inliers.append(self.graph.size())
+            self.graph.add(g.PriorFactorPose3(0, g.Pose3(t), anchor))
+            new = t
+        else:
+            rel = np.linalg.inv(self.odometry[-1]) @ t
+            self._known_inliers.append(self.graph.size())
+            self.graph.add(g.BetweenFactorPose3(i - 1, i, g.Pose3(rel), self._odo_noise))
+            new = self._estimate[-1] @ rel
+        self.odometry.append(t)
+        self._estimate = np.concatenate([self._estimate, new[None]])
+        return i
+
+    def add_loop(self, query: int, match: int, relative_pose: np.ndarray) -> None:
+        """Add a loop edge: ``relative_pose`` maps keyframe ``query``'s points into keyframe
+        ``match``'s frame (a verified closure's pose); ``match`` lies before ``query``."""
+        n = len(self)
+        for name, k in (("query", query), ("match", match)):
+            if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
+                raise InputError(f"pose graph: loop {name} keyframe must be an integer index, "
+                                 f"got {k!r}")
+            if not 0 <= int(k) < n:
+                raise InputError(f"pose graph: loop {name} keyframe {int(k)} does not exist "
+                                 f"(the graph holds keyframes 0..{n - 1})")
+        if int(match) >= int(query):
+            raise InputError(f"pose graph: loop {query}->{match} points to a keyframe at or "
+                             f"after the query; a closure matches an earlier keyframe")
+        t = check_pose(relative_pose, what=f"pose graph: loop {query}->{match}")
+        g = self._gtsam
+        self._loop_factors.append(self.graph.size())
+        self.graph.add(g.BetweenFactorPose3(int(match), int(query), g.Pose3(t),
+                                            self._loop_noise))
+        self.loops.append((int(query), int(match), t))
+
+    def optimize(self) -> np.ndarray:
+        """Optimise from the current estimate; returns the corrected ``(N, 4, 4)`` poses."""
+        if not len(self):
+            return self.poses
+        g = self._gtsam
+        initial = g.Values()
+        for i, t in enumerate(self._estimate):
+            initial.insert(i, g.Pose3(t))
+        lm = g.LevenbergMarquardtParams()
+        lm.setMaxIterations(self.params.max_iterations)
+        if self.params.kernel == "gnc" and self.loops:
+            gnc = g.GncLMParams(lm)
+            gnc.setLossType(g.GncLossType.TLS)
+            gnc.setKnownInliers(self._known_inliers)
+            opt = g.GncLMOptimizer(self.graph, initial, gnc)
+            opt.setInlierCostThresholdsAtProbability(self.params.inlier_probability)
+            result = opt.optimize()
+            self.loop_weights = np.asarray(opt.getWeights())[self._loop_factors]
+        else:
+            result = g.LevenbergMarquardtOptimizer(self.graph, initial, lm).optimize()
+        self._estimate = np.stack([result.atPose3(i).matrix() for i in range(len(self))])
+        logger.debug("pose graph: %d keyframes, %d loops, error %.4g -> %.4g", len(self),
+                     len(self.loops), self.graph.error(initial), self.graph.error(result))
+        return self.poses
+
+    def write(self, folder: str | Any, timestamps: np.ndarray | None = None) -> dict[str, Any]:
+        """Write the corrected and the odometry trajectories (KITTI, and TUM when
+        ``timestamps`` are given: what evo reads) and the graph (g2o) into ``folder``; each
+        file is written then renamed. Returns the paths by name."""
+        from pathlib import Path
+
+        from seqlpd.export.g2o import write_g2o
+        from seqlpd.export.poses import write_kitti_poses, write_tum_poses
+        from seqlpd.types import Closure
+
+        out = Path(folder)
+        out.mkdir(parents=True, exist_ok=True)
+        odo = np.stack(self.odometry) if self.odometry else np.zeros((0, 4, 4))
+        paths = {"corrected_kitti": write_kitti_poses(out / "poses_corrected.txt", self.poses),
+                 "odometry_kitti": write_kitti_poses(out / "poses_odometry.txt", odo)}
+        if timestamps is not None:
+            paths["corrected_tum"] = write_tum_poses(out / "poses_corrected.tum", self.poses,
+                                                     timestamps)
+            paths["odometry_tum"] = write_tum_poses(out / "poses_odometry.tum", odo, timestamps)
+        loops = [Closure(q, m, 1.0, True, relative_pose=t) for q, m, t in self.loops]
+        paths["graph_g2o"] = write_g2o(out / "pose_graph.g2o", loops, odo)
+        return paths

@@ -1,0 +1,129 @@
+"""``seqlpd slam``: KISS-ICP odometry, seqlpd's verified closures and a pose graph, scan by
+scan, with the corrected trajectory written beside the odometry's.
+
+Each scan is registered by the odometry; the scan and its odometry pose go to the
+:class:`~seqlpd.online.LoopDetector` (so a sequence window in metres works), and every
+verified closure becomes a loop edge, after which the graph is optimised. Results go to
+``<out>/<name>_slam/<timestamp>/``.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from seqlpd.assembly import ConfigSource, assemble
+from seqlpd.core.dataset import Dataset
+from seqlpd.errors import ConfigError
+from seqlpd.online.detector import LoopDetector
+from seqlpd.online.params import OnlineClosure
+from seqlpd.run_folder import RunFolder, check_results_root
+from seqlpd.slam.odometry import KissOdometry
+from seqlpd.slam.pose_graph import PoseGraph
+
+logger = logging.getLogger(__name__)
+
+
+#: Scans between optimisations while loop edges are pending: one optimisation of a long
+#: drive's graph takes seconds, so it runs at most this often (and once at the end).
+OPTIMIZE_EVERY = 50
+
+
+def feed(dataset: Any, odometry: KissOdometry, det: LoopDetector, graph: PoseGraph,
+         *, progress: bool) -> tuple[list[OnlineClosure], dict[str, np.ndarray]]:
+    """Every scan through odometry, detector and graph; closures and per-stage ms/scan."""
+    from rich.progress import Progress
+
+    n = len(dataset)
+    ms = {k: np.zeros(n) for k in ("odometry", "detector", "graph")}
+    closures: list[OnlineClosure] = []
+    pending, last = 0, -OPTIMIZE_EVERY
+    with Progress(disable=not progress, transient=True) as bar:
+        task = bar.add_task("slam", total=n)
+        for i in range(n):
+            frame = dataset[i]
+            t0 = time.perf_counter()
+            pose = odometry.register(frame.points)
+            t1 = time.perf_counter()
+            found = det.add(frame.points, timestamp=frame.timestamp, pose=pose)
+            t2 = time.perf_counter()
+            graph.add_pose(pose)
+            for c in found:
+                if c.relative_pose is not None:
+                    graph.add_loop(c.query, c.match, c.relative_pose)
+                    pending += 1
+            if pending and i - last >= OPTIMIZE_EVERY:
+                graph.optimize()
+                pending, last = 0, i
+            t3 = time.perf_counter()
+            closures += found
+            for k, (a, b) in {"odometry": (t0, t1), "detector": (t1, t2),
+                              "graph": (t2, t3)}.items():
+                ms[k][i] = (b - a) * 1000.0
+            bar.update(task, advance=1, description=f"slam: {len(closures)} closures, "
+                       f"correction {graph.correction:.2f} m")
+    graph.optimize()
+    return closures, ms
+
+
+def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
+             frames: int | None = None, max_range: float = 100.0) -> tuple[Path, dict[str, Any]]:
+    """Run the SLAM loop over a dataset; write trajectories, closures, graph and metrics."""
+    from seqlpd.config.loader import load_config
+    from seqlpd.slam.report import slam_metrics, write_outputs
+
+    cfg, resolved = load_config(config)
+    check_results_root(out)
+    # Loop edges need a relative pose: a config without a verifier gets gicp at its defaults.
+    assembly = assemble(cfg, verifier=None if cfg.verifier is not None else "gicp")
+    dataset: Any = assembly.open_dataset(data)
+    if frames is not None:
+        dataset = _first(dataset, frames)
+    odometry = KissOdometry(max_range=max_range)
+    det = LoopDetector.from_assembly(assembly)
+    graph = PoseGraph()
+    folder = RunFolder(out, cfg.name + "_slam")
+    try:
+        t0 = time.perf_counter()
+        closures, ms = feed(dataset, odometry, det, graph, progress=cfg.runtime.progress)
+        det.close()
+        wall = time.perf_counter() - t0
+        metrics = slam_metrics(dataset, graph, closures, ms, wall, cfg.evaluation)
+        write_outputs(folder.path, dataset, graph, closures, plots=cfg.runtime.plots)
+        return folder.publish(metrics, resolved), metrics
+    except BaseException:
+        folder.abandon()
+        raise
+
+
+class _First:
+    """The first ``n`` frames of a dataset (what ``--frames`` runs on)."""
+
+    def __init__(self, inner: Dataset[Any], n: int) -> None:
+        self.inner, self.n = inner, min(n, len(inner))
+
+    def __len__(self) -> int:
+        return self.n
+
+    def __getitem__(self, index: int) -> Any:
+        return self.inner[range(self.n)[index]]
+
+    @property
+    def poses(self) -> np.ndarray | None:
+        p = self.inner.poses
+        return None if p is None else np.asarray(p)[:self.n]
+
+    @property
+    def timestamps(self) -> np.ndarray | None:
+        t = self.inner.timestamps
+        return None if t is None else np.asarray(t)[:self.n]
+
+
+def _first(dataset: Dataset[Any], n: int) -> Any:
+    if n < 1:
+        raise ConfigError(f"--frames must be at least 1, got {n}", key="frames")
+    return _First(dataset, n)

@@ -1,0 +1,112 @@
+"""The pose-graph back end: closures correct a drifting trajectory, wrong closures do not
+wreck it, bad input leaves the graph unchanged, and the files evo reads are written."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from seqlpd.errors import InputError
+from seqlpd.eval.trajectory import ate_rmse
+
+pytest.importorskip("gtsam", reason="the pose graph needs GTSAM: pip install 'seqlpd[slam]'")
+
+from seqlpd.slam import PoseGraph
+from seqlpd.slam.drift import drifting_odometry
+from seqlpd.slam.drift import planar as se2
+
+
+def two_laps(seed: int = 0, n_lap: int = 400) -> tuple[np.ndarray, np.ndarray]:
+    """Ground truth around a 400 m loop, twice, and odometry that drifts in yaw."""
+    a = np.linspace(0, 4 * np.pi, 2 * n_lap, endpoint=False)
+    xy = np.c_[80 * np.cos(a), 40 * np.sin(a)]
+    yaw = np.arctan2(*np.gradient(xy, axis=0)[:, ::-1].T)
+    truth = np.stack([se2(x, y, h) for (x, y), h in zip(xy, yaw, strict=True)])
+    return truth, drifting_odometry(truth, seed=seed)
+
+
+def true_loops(truth: np.ndarray, n_lap: int = 400, every: int = 10) -> list[tuple[int, int]]:
+    return [(q, q - n_lap) for q in range(n_lap, len(truth), every)]
+
+
+def build(odo: np.ndarray, truth: np.ndarray, loops: list[tuple[int, int]],
+          wrong: int = 0, seed: int = 1) -> PoseGraph:
+    g = PoseGraph()
+    for t in odo:
+        g.add_pose(t)
+    for q, m in loops:
+        g.add_loop(q, m, np.linalg.inv(truth[m]) @ truth[q])
+    rng = np.random.default_rng(seed)
+    for _ in range(wrong):  # closures between unrelated keyframes, with random poses
+        m = int(rng.integers(0, len(odo) - 100))
+        q = int(rng.integers(m + 50, len(odo)))
+        g.add_loop(q, m, se2(*rng.uniform(-20, 20, 2), rng.uniform(-np.pi, np.pi)))
+    g.optimize()
+    return g
+
+
+def test_closures_correct_a_drifting_trajectory() -> None:
+    truth, odo = two_laps()
+    g = build(odo, truth, true_loops(truth))
+    before, after = ate_rmse(odo, truth), ate_rmse(g.poses, truth)
+    assert before > 5.0, before  # the drift is real
+    assert after < before / 5, (before, after)
+    assert g.correction > 1.0
+
+
+def test_ten_percent_wrong_closures_do_not_wreck_the_map() -> None:
+    truth, odo = two_laps(seed=3)
+    loops = true_loops(truth)
+    clean = ate_rmse(build(odo, truth, loops).poses, truth)
+    g = build(odo, truth, loops, wrong=len(loops) // 10)
+    faulty = ate_rmse(g.poses, truth)
+    assert faulty <= 1.1 * clean + 0.05, (clean, faulty)
+    assert (g.loop_weights[:len(loops)] > 0.5).all()  # the true ones kept
+    assert (g.loop_weights[len(loops):] < 0.5).all()  # the wrong ones rejected
+
+
+def test_bad_input_is_named_and_leaves_the_graph_unchanged() -> None:
+    _, odo = two_laps(n_lap=60)
+    g = PoseGraph()
+    for t in odo[:50]:
+        g.add_pose(t)
+    n_factors, n_loops = g.graph.size(), len(g.loops)
+    sheared = np.eye(4)
+    sheared[0, 1] = 0.5
+    with pytest.raises(InputError, match=r"keyframe 50.*not rigid"):
+        g.add_pose(sheared)
+    with pytest.raises(InputError, match=r"keyframe 70 does not exist.*0\.\.49"):
+        g.add_loop(70, 3, np.eye(4))
+    with pytest.raises(InputError, match=r"10->40 points to a keyframe at or after"):
+        g.add_loop(10, 40, np.eye(4))
+    with pytest.raises(InputError, match=r"loop 30->3.*not rigid"):
+        g.add_loop(30, 3, 2 * np.eye(4))
+    with pytest.raises(InputError, match="integer index"):
+        g.add_loop(30.0, 3, np.eye(4))  # type: ignore[arg-type]
+    assert (len(g), g.graph.size(), len(g.loops)) == (50, n_factors, n_loops)
+
+
+def test_writes_the_files_evo_reads(tmp_path: Path) -> None:
+    truth, odo = two_laps(n_lap=60)
+    g = build(odo, truth, true_loops(truth, n_lap=60))
+    paths = g.write(tmp_path / "slam", timestamps=np.arange(len(odo)) * 0.1)
+    kitti = np.loadtxt(paths["corrected_kitti"]).reshape(-1, 3, 4)
+    np.testing.assert_allclose(kitti, g.poses[:, :3], atol=1e-6)
+    tum = np.loadtxt(paths["odometry_tum"])
+    assert tum.shape == (len(odo), 8)
+    np.testing.assert_allclose(tum[:, 1:4], odo[:, :3, 3], atol=1e-6)
+    from seqlpd.export.g2o import read_g2o
+
+    graph = read_g2o(paths["graph_g2o"])
+    assert len(graph.vertices) == len(odo)
+    assert len(graph.edges) == len(odo) - 1 + len(g.loops)
+
+
+def test_ate_is_zero_for_a_moved_copy_and_refuses_mismatched_shapes() -> None:
+    truth, odo = two_laps(n_lap=30)
+    moved = se2(5.0, -3.0, 0.7) @ truth
+    assert ate_rmse(moved, truth) < 1e-9
+    with pytest.raises(InputError, match="equal length"):
+        ate_rmse(odo[:10], truth)

@@ -1,0 +1,40 @@
+"""``seqlpd slam`` end to end on the built-in drive: KISS-ICP odometry, verified closures, a
+corrected trajectory closer to the truth than the odometry's, and every file written."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from seqlpd.cli.main import app
+
+runner = CliRunner()
+
+
+def test_frames_must_be_positive(tmp_path: Path) -> None:
+    pytest.importorskip("gtsam", reason="seqlpd slam needs GTSAM: pip install 'seqlpd[slam]'")
+    res = runner.invoke(app, ["slam", "--frames", "0", "--out", str(tmp_path / "r")])
+    assert res.exit_code == 2 and "--frames must be at least 1, got 0" in res.output
+    assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.slow  # about 5 minutes: KISS-ICP and GICP on every scan of the demo drive
+def test_slam_corrects_the_demo_drive(tmp_path: Path) -> None:
+    pytest.importorskip("gtsam", reason="seqlpd slam needs GTSAM: pip install 'seqlpd[slam]'")
+    pytest.importorskip("kiss_icp", reason="seqlpd slam needs KISS-ICP: pip install "
+                                           "'seqlpd[slam]'")
+    res = runner.invoke(app, ["slam", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    run = tmp_path / "demo_seqlpd_scancontext_slam" / "latest"
+    m = json.loads((run / "metrics.json").read_text())
+    assert m["n_closures"] > 50
+    assert m["n_closures_right"] >= 0.9 * m["n_closures"]
+    assert m["ate_corrected_m"] < 0.75 * m["ate_odometry_m"], m
+    corrected = np.loadtxt(run / "poses_corrected.txt")
+    assert corrected.shape == (m["n_frames"], 12)
+    assert (run / "poses_odometry.tum").is_file() and (run / "pose_graph.g2o").is_file()
+    assert (run / "trajectories.png").stat().st_size > 10_000
