@@ -45,7 +45,7 @@ class Lookup(DescriptorExtractor[Params]):
     def _describe(self, clouds: list[np.ndarray]) -> np.ndarray:
         out = []
         for c in clouds:
-            row = int(round(float(c[0, 0])))
+            row = round(float(c[0, 0]))
             if row in self.crash:
                 raise RuntimeError(f"plugin backend crashed on cloud {row}")
             out.append(np.full(DIM, np.nan, np.float32) if row in self.nan else self.table[row])
@@ -134,7 +134,7 @@ def test_bad_frames_are_rejected_and_good_closures_unchanged() -> None:
                 det.add_descriptor(bad, timestamp=ts)
         elif kind == "nan_from_plugin":
             plugin.nan.add(10_000 + call)
-            with pytest.raises(InputError, match="test_lookup.*NaN"):
+            with pytest.raises(InputError, match=r"test_lookup.*NaN"):
                 det.add(_cloud(base, 10_000 + call), timestamp=ts)
         elif kind == "plugin_crash":
             plugin.crash.add(20_000 + call)
@@ -175,7 +175,7 @@ def test_bad_frames_are_rejected_and_good_closures_unchanged() -> None:
     assert np.array_equal(clean.map.frames, np.arange(n_good))
     assert np.array_equal(det.map.descriptors, clean.map.descriptors)
     assert np.array_equal(det.map.timestamps, clean.map.timestamps)
-    assert all((a is None and b is None) or np.array_equal(a, b)
+    assert all(a is not None and b is not None and np.array_equal(a, b)
                for a, b in zip(det.map.points, clean.map.points, strict=True))
     assert det.clusters is not None and clean.clusters is not None
     assert det.clusters.n_reclusterings == clean.clusters.n_reclusterings == 3
@@ -203,7 +203,7 @@ def test_bad_frames_are_rejected_and_good_closures_unchanged() -> None:
 N_WRITES = 150
 
 
-def _writer(path: str, first_saved: Any, go: Any) -> None:
+def _writer(path: str, first_saved: Any) -> None:
     """Add frames and save after every add (runs in a spawned process)."""
     _, desc = stream(n_lap=N_WRITES // 3)
     det = LoopDetector(build("descriptor", "m2dp", **M2DP_64),
@@ -211,7 +211,6 @@ def _writer(path: str, first_saved: Any, go: Any) -> None:
                        clusterer=build("clusterer", "canopy"), top_clusters=2,
                        min_cluster_frames=40, recluster_every=40, recluster="sync")
     rng = np.random.default_rng(0)
-    go.wait(60)
     for i in range(N_WRITES):
         det.add_descriptor(desc[i], timestamp=0.1 * i,
                            points=rng.normal(size=(120, 3)).astype(np.float32))
@@ -224,14 +223,12 @@ def _writer(path: str, first_saved: Any, go: Any) -> None:
 def test_another_process_loading_while_one_saves_sees_consistent_maps(tmp_path: Path) -> None:
     path = tmp_path / "live.sqlite"
     ctx = mp.get_context("spawn")
-    first_saved, go = ctx.Event(), ctx.Event()
-    proc = ctx.Process(target=_writer, args=(str(path), first_saved, go), daemon=True)
+    first_saved = ctx.Event()
+    proc = ctx.Process(target=_writer, args=(str(path), first_saved), daemon=True)
     proc.start()
     loads: list[tuple[int, np.ndarray, list[Any], int]] = []
-    early_errors: list[str] = []
     last = 0
     try:
-        go.set()
         deadline = time.monotonic() + 60
         while proc.is_alive():
             assert time.monotonic() < deadline, "the writer did not finish in 60 s"
@@ -239,9 +236,10 @@ def test_another_process_loading_while_one_saves_sees_consistent_maps(tmp_path: 
             try:
                 back = LoopDetector.load(path)
             except DataError as exc:
-                if saved:
+                # before the first save has committed, the only error is that there is no
+                # file yet: the first save appears whole (never a half-made file)
+                if saved or "no such detector database" not in str(exc):
                     raise
-                early_errors.append(str(exc))   # no map yet: absent, or its first save
                 time.sleep(0.002)
                 continue
             n = len(back)
@@ -260,6 +258,7 @@ def test_another_process_loading_while_one_saves_sees_consistent_maps(tmp_path: 
         if proc.is_alive():
             proc.kill()
     assert proc.exitcode == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["live.sqlite"]  # nothing beside it
 
     final = LoopDetector.load(path)
     assert len(final) == N_WRITES and final.stats.closures == len(final.closures) > 0

@@ -17,7 +17,9 @@ A file that is not a seqlpd map is refused by both ``load`` and ``save``. Nothin
 from __future__ import annotations
 
 import json
+import os
 import sqlite3
+import uuid
 import zlib
 from collections.abc import Iterator
 from contextlib import closing, contextmanager
@@ -97,8 +99,27 @@ def save_state(path: str | Path, state: dict[str, Any]) -> None:
     names to JSON-able values.
     """
     path = Path(path)
+    if path.exists():
+        _write(path, path, state)
+        return
+    # The first save is written beside the map and renamed onto it once committed, so the
+    # file appears whole: a load never sees it half made, and a crash leaves no stub that
+    # later saves would refuse as another application's file.
+    part = path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}.partial")
     try:
-        with _connect(path) as con:
+        _write(part, path, state)
+        os.replace(part, path)
+    except OSError as exc:
+        raise DataError(f"{path}: could not save the detector database: {exc}") from exc
+    finally:
+        for leftover in (part, part.with_name(part.name + "-journal")):
+            leftover.unlink(missing_ok=True)
+
+
+def _write(target: Path, path: Path, state: dict[str, Any]) -> None:
+    """:func:`save_state` into the file ``target``; errors name ``path``."""
+    try:
+        with _connect(target) as con:
             _check_is_map(con, path)
             con.execute("PRAGMA journal_mode=DELETE")
             con.execute("PRAGMA synchronous=FULL")
