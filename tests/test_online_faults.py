@@ -175,8 +175,11 @@ def test_bad_frames_are_rejected_and_good_closures_unchanged() -> None:
     assert np.array_equal(clean.map.frames, np.arange(n_good))
     assert np.array_equal(det.map.descriptors, clean.map.descriptors)
     assert np.array_equal(det.map.timestamps, clean.map.timestamps)
-    assert all(a is not None and b is not None and np.array_equal(a, b)
-               for a, b in zip(det.map.points, clean.map.points, strict=True))
+    for k, (a, b) in enumerate(zip(det.map.points, clean.map.points, strict=True)):
+        # the scans kept by add (even k); add_descriptor was given none (odd k)
+        assert (a is None) == (b is None) == bool(k % 2), k
+        if a is not None and b is not None:
+            np.testing.assert_array_equal(a, b)
     assert det.clusters is not None and clean.clusters is not None
     assert det.clusters.n_reclusterings == clean.clusters.n_reclusterings == 3
     assert det.clusters.state is not None and clean.clusters.state is not None

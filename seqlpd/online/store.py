@@ -109,8 +109,6 @@ def save_state(path: str | Path, state: dict[str, Any]) -> None:
     try:
         _write(part, path, state)
         os.replace(part, path)
-    except OSError as exc:
-        raise DataError(f"{path}: could not save the detector database: {exc}") from exc
     finally:
         for leftover in (part, part.with_name(part.name + "-journal")):
             leftover.unlink(missing_ok=True)
