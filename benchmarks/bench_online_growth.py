@@ -1,9 +1,12 @@
-"""How the online step's cost grows with the map: ``add_descriptor`` medians per sixth of a
-long synthetic drive (192-d place descriptors along a looping route, 1 m per frame, poses
-given), for a pipeline config.
+"""How the online step's cost grows with the map: ``add_descriptor`` medians, p99 and the
+process's resident memory per sixth of a long synthetic drive (place descriptors along a
+looping route, 1 m per frame, poses given), for a pipeline config. M2DP-like configs get
+192-d descriptors; the config's own descriptor sets the length otherwise (Scan Context:
+1200, non-negative like its max heights).
 
     python benchmarks/bench_online_growth.py --config m2dp_metres.yaml --frames 9000
     python benchmarks/bench_online_growth.py --config m2dp.yaml --frames 9000
+    python benchmarks/bench_online_growth.py --config demo.yaml --frames 100000
 """
 
 from __future__ import annotations
@@ -43,11 +46,16 @@ def main(argv: list[str] | None = None) -> None:
 
     logging.disable(logging.WARNING)
     xy = route_with_loops(n_lap=args.frames // 3, spacing=1.0)
-    desc = place_descriptors(xy, dim=192, noise=0.1, scale=6.0).astype(np.float32)
     _, cfg = load_config(args.config)
-    cfg["descriptor"] = {"type": "m2dp", "params": {"p": 4, "q": 16, "t": 16, "l": 8}}
+    if cfg["descriptor"]["type"] == "m2dp":
+        cfg["descriptor"] = {"type": "m2dp", "params": {"p": 4, "q": 16, "t": 16, "l": 8}}
     det = LoopDetector.from_config(cfg, recluster=args.recluster)
+    dim = det.descriptor.dim
+    desc = place_descriptors(xy, dim=dim, noise=0.1, scale=6.0).astype(np.float32)
+    if cfg["descriptor"]["type"] != "m2dp":
+        desc = np.abs(desc)
     ms = np.empty(len(desc))
+    rss = np.empty(len(desc))
     pose = np.eye(4)
     for i, d in enumerate(desc):
         pose = pose.copy()
@@ -55,15 +63,31 @@ def main(argv: list[str] | None = None) -> None:
         t0 = time.perf_counter()
         det.add_descriptor(d, timestamp=0.1 * i, pose=pose)
         ms[i] = (time.perf_counter() - t0) * 1e3
+        rss[i] = _rss_mb()
     det.close()
     seg = len(ms) // 6
     rows = [{"adds": [a, a + seg], "median_ms": float(np.median(ms[a:a + seg])),
-             "max_ms": float(ms[a:a + seg].max())} for a in range(0, 6 * seg, seg)]
-    print(f"{args.config}, {len(ms)} adds, 2 CPUs, load average {os.getloadavg()}")
+             "p99_ms": float(np.percentile(ms[a:a + seg], 99)),
+             "max_ms": float(ms[a:a + seg].max()), "rss_mb_end": float(rss[a + seg - 1])}
+            for a in range(0, 6 * seg, seg)]
+    stored_kb = dim * 4 / 1024
+    growth_kb = (rss[-1] - rss[seg - 1]) * 1024 / max(len(ms) - seg, 1)
+    print(f"{args.config}, {len(ms)} adds of {dim}-d descriptors, 2 CPUs, load average "
+          f"{os.getloadavg()}")
     for r in rows:
         print(f"  adds {r['adds'][0]}-{r['adds'][1]}: median {r['median_ms']:.2f} ms, "
-              f"max {r['max_ms']:.1f} ms")
-    out.write_text(json.dumps({"config": args.config, "segments": rows}, indent=2) + "\n")
+              f"p99 {r['p99_ms']:.2f} ms, max {r['max_ms']:.1f} ms, RSS {r['rss_mb_end']:.0f} MB")
+    print(f"  memory after the first sixth: {growth_kb:.2f} KB per frame; the descriptor "
+          f"itself is {stored_kb:.2f} KB")
+    out.write_text(json.dumps({"config": args.config, "dim": dim, "segments": rows,
+                               "rss_kb_per_frame": growth_kb,
+                               "descriptor_kb": stored_kb}, indent=2) + "\n")
+
+
+def _rss_mb() -> float:
+    """Resident memory of this process, MB (Linux ``/proc``)."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
 if __name__ == "__main__":
