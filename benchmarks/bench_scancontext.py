@@ -17,47 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import _common
+import _common  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
+from tests.test_scancontext import slow_distance, slow_scan_context  # noqa: E402  reference loops
+
 DEFAULT_SCANS = REPO.parent / "shared" / "data" / "kitti_scans" / "sequences" / "00" / "velodyne"
-
-
-def loop_descriptor(cloud: np.ndarray, rings: int = 20, sectors: int = 60,
-                    max_range: float = 80.0, h: float = 2.0) -> np.ndarray:
-    """Baseline: bin one point at a time."""
-    desc = np.zeros((rings, sectors))
-    seen = np.zeros((rings, sectors), dtype=bool)
-    for x, y, z in cloud[:, :3].tolist():
-        r = (x * x + y * y) ** 0.5
-        if r >= max_range:
-            continue
-        theta = np.degrees(np.arctan2(y, x)) % 360.0
-        i = min(int(r / (max_range / rings)), rings - 1)
-        j = min(int(theta / (360.0 / sectors)), sectors - 1)
-        if not seen[i, j] or z + h > desc[i, j]:
-            desc[i, j], seen[i, j] = z + h, True
-    return desc
-
-
-def loop_distance(a: np.ndarray, b: np.ndarray) -> tuple[float, int]:
-    """Baseline: roll one column at a time and loop over columns."""
-    best, best_shift = -np.inf, 0
-    for s in range(a.shape[1]):
-        rb = np.roll(b, s, axis=1)
-        total, n = 0.0, 0
-        for j in range(a.shape[1]):
-            if not a[:, j].any() or not rb[:, j].any():
-                continue
-            norms = np.linalg.norm(a[:, j]) * np.linalg.norm(rb[:, j])
-            total += float(a[:, j] @ rb[:, j] / norms)
-            n += 1
-        sim = total / n if n else 0.0
-        if sim > best:
-            best, best_shift = sim, s
-    return 1.0 - best, best_shift
 
 
 def median_ms(fn: Callable[[], object], reps: int) -> float:
@@ -100,18 +68,18 @@ def main(argv: list[str] | None = None) -> None:
 
     sc = ScanContext()
     da, db = sc.describe([a, b])
-    ref = loop_descriptor(a)
+    ref = slow_scan_context(a)
     assert np.allclose(ref, da.reshape(20, 60), atol=1e-4), "vectorised != loop descriptor"
     ra, rb = da.reshape(20, 60).astype(np.float64), db.reshape(20, 60).astype(np.float64)
-    want, _ = loop_distance(ra, rb)
+    want, _ = slow_distance(ra, rb)
     got, _ = scan_context_distance(da, db)
     assert abs(want - got) < 1e-4, f"distance mismatch {want} vs {got}"
 
     rows = []
-    base = median_ms(lambda: loop_descriptor(a), 3)
+    base = median_ms(lambda: slow_scan_context(a), 3)
     fast = median_ms(lambda: sc.describe([a]), 30)
     rows.append(("describe one full scan", base, fast))
-    base_d = median_ms(lambda: loop_distance(ra, rb), 5)
+    base_d = median_ms(lambda: slow_distance(ra, rb), 5)
     fast_d = median_ms(lambda: scan_context_distance(da, db), 300)
     rows.append(("distance, one pair (60 shifts)", base_d, fast_d))
     m = ScanContextMatcher()

@@ -64,11 +64,15 @@ def main(argv: list[str] | None = None) -> None:
         ms = m["ms_per_scan"]
         rows.append({"drive": spec, **{k: m[k] for k in (
             "n_frames", "n_closures", "n_closures_right", "ate_odometry_m", "ate_corrected_m",
-            "wall_s")}, "ms_per_scan_median": ms["total"]["median"],
+            "wall_s", "ate_by_axis_m")}, "ms_per_scan_median": ms["total"]["median"],
             "ms_per_scan_mean": ms["total"]["mean"]})
         r = rows[-1]
+        axes = r["ate_by_axis_m"]
         print(f"{spec}: {r['n_frames']} scans, ATE KISS-ICP {r['ate_odometry_m']:.2f} m, "
-              f"seqlpd slam {r['ate_corrected_m']:.2f} m; {r['n_closures']} closures, "
+              f"seqlpd slam {r['ate_corrected_m']:.2f} m (planar "
+              f"{axes['odometry']['planar']:.2f} -> {axes['corrected']['planar']:.2f} m, "
+              f"vertical {axes['odometry']['vertical']:.2f} -> "
+              f"{axes['corrected']['vertical']:.2f} m); {r['n_closures']} closures, "
               f"{r['n_closures_right']} right; {r['ms_per_scan_median']:.0f} ms/scan median, "
               f"{r['ms_per_scan_mean']:.0f} mean", flush=True)
     out.write_text(json.dumps(rows, indent=2) + "\n")

@@ -37,6 +37,14 @@ def test_key_index_follows_a_growing_and_shrinking_map() -> None:
         keys = sc.key(db[:n])
         want = nearest_candidates(keys, sc.key(db[n - 1:n])[0], max(n - 5, 0), 7, 1)
         np.testing.assert_array_equal(got, want)
+    # a rolled-back insert: row 300 is searched with (not as) a candidate, then replaced
+    grown = np.vstack([db, db[:1]])
+    index.candidates(grown, grown[-1], limit=300)
+    grown[-1] = db[5]
+    got = index.candidates(grown, db[5], limit=301)
+    np.testing.assert_array_equal(
+        got, nearest_candidates(sc.key(grown), sc.key(db[5:6])[0], 301, 7, 1))
+    assert 300 in got
     plain = KeyIndex(None, top_k=3, spread=0)
     np.testing.assert_array_equal(plain.candidates(db[:50], db[7], 50),
                                   nearest_candidates(db[:50], db[7], 50, 3, 0))

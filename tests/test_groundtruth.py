@@ -11,6 +11,7 @@ import typer
 from typer.testing import CliRunner
 
 from seqlpd.cli import data as cli_data
+from seqlpd.cli.common import SeqlpdGroup
 from seqlpd.data.groundtruth import (
     camera_ground_plane,
     evaluation_neighbours,
@@ -111,7 +112,7 @@ def test_real_kitti_00_ground_truth() -> None:
 
 
 def _app() -> typer.Typer:
-    app = typer.Typer()
+    app = typer.Typer(cls=SeqlpdGroup)  # what turns seqlpd errors into exit 2
     cli_data.register(app)
 
     @app.callback()

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from seqlpd.errors import InputError
-from seqlpd.eval.trajectory import ate_rmse
+from seqlpd.eval.trajectory import ate_by_axis, ate_rmse
 
 pytest.importorskip("gtsam", reason="the pose graph needs GTSAM: pip install 'seqlpd[slam]'")
 
@@ -108,5 +108,10 @@ def test_ate_is_zero_for_a_moved_copy_and_refuses_mismatched_shapes() -> None:
     truth, odo = two_laps(n_lap=30)
     moved = se2(5.0, -3.0, 0.7) @ truth
     assert ate_rmse(moved, truth) < 1e-9
+    lifted = truth.copy()
+    lifted[:, 2, 3] += np.linspace(0.0, 2.0, len(truth))  # height drift only
+    axes = ate_by_axis(lifted, truth)
+    assert axes["vertical"] > 0.3 and axes["planar"] < 0.2 * axes["vertical"]
+    assert abs(np.hypot(axes["planar"], axes["vertical"]) - ate_rmse(lifted, truth)) < 1e-9
     with pytest.raises(InputError, match="equal length"):
         ate_rmse(odo[:10], truth)

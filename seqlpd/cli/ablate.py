@@ -6,8 +6,6 @@ from pathlib import Path
 
 import typer
 
-from seqlpd.cli.common import user_errors
-
 
 def ablate_cmd(
     sweep_file: Path = typer.Argument(..., help="sweep YAML (see docs/ablation.md)"),
@@ -24,22 +22,21 @@ def ablate_cmd(
     """Run every combination of a sweep and write report.html, table.md/csv, results.json."""
     from seqlpd.ablation.sweep import load_sweep
 
-    with user_errors():
-        sweep = load_sweep(sweep_file)
-        if dry_run:
-            typer.echo(f"{sweep.name}: {len(sweep.runs)} runs ({sweep.n_excluded} excluded); "
-                       f"axes: {', '.join(sweep.axis_names) or '-'}")
-            for r in sweep.runs:
-                typer.echo(f"  {r.name}")
-            return
-        from seqlpd.ablation.engines import make_engine
-        from seqlpd.ablation.report import write_report
-        from seqlpd.ablation.runner import run_sweep
+    sweep = load_sweep(sweep_file)
+    if dry_run:
+        typer.echo(f"{sweep.name}: {len(sweep.runs)} runs ({sweep.n_excluded} excluded); "
+                   f"axes: {', '.join(sweep.axis_names) or '-'}")
+        for r in sweep.runs:
+            typer.echo(f"  {r.name}")
+        return
+    from seqlpd.ablation.engines import make_engine
+    from seqlpd.ablation.report import write_report
+    from seqlpd.ablation.runner import run_sweep
 
-        folder = out or Path("results") / "ablations" / sweep.name
-        eng = make_engine(engine, address=address, workers=workers)
-        outcome = run_sweep(sweep, folder, eng, resume=resume)
-        paths = write_report(sweep, outcome, folder, eng.name)
+    folder = out or Path("results") / "ablations" / sweep.name
+    eng = make_engine(engine, address=address, workers=workers)
+    outcome = run_sweep(sweep, folder, eng, resume=resume)
+    paths = write_report(sweep, outcome, folder, eng.name)
     c = outcome.counters
     failed = [r["name"] for r in outcome.records if r["status"] != "ok"]
     typer.echo(paths["markdown"].read_text())

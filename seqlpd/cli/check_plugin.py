@@ -6,7 +6,6 @@ import json
 
 import typer
 
-from seqlpd.cli.common import user_errors
 from seqlpd.errors import ConfigError, RegistryError, available, did_you_mean
 
 _STYLE = {"pass": "green", "fail": "bold red", "info": "cyan", "skip": "yellow"}
@@ -34,22 +33,21 @@ def check_plugin_cmd(
     from seqlpd.plugins.registry import get_registry
     from seqlpd.testing import check_component
 
-    with user_errors():
-        params = _parse_sets(sets)
-        reg = get_registry()
-        if kind is not None and kind not in reg.kinds():
-            raise RegistryError(f"unknown kind '{kind}'{did_you_mean(kind, reg.kinds())}; "
-                                f"{available(reg.kinds())}")
-        specs = reg.find(name, kind) or [
-            s for s in reg.specs.values()
-            if name in (s.plugin, s.distribution) and kind in (None, s.kind)]
-        if not specs:
-            names = sorted({n for _, n in reg.specs} | {s.distribution for s in reg.specs.values()})
-            broken = [b for b in reg.broken if name in (b.name, b.distribution)]
-            hint = "".join(f"; plugin '{b.name}' is broken: {b.error}" for b in broken)
-            raise RegistryError(f"no registered component or plugin '{name}'"
-                                f"{did_you_mean(name, names)}; {available(names)}{hint}")
-        results = [(s, r) for s in specs for r in check_component(s.cls, **params)]
+    params = _parse_sets(sets)
+    reg = get_registry()
+    if kind is not None and kind not in reg.kinds():
+        raise RegistryError(f"unknown kind '{kind}'{did_you_mean(kind, reg.kinds())}; "
+                            f"{available(reg.kinds())}")
+    specs = reg.find(name, kind) or [
+        s for s in reg.specs.values()
+        if name in (s.plugin, s.distribution) and kind in (None, s.kind)]
+    if not specs:
+        names = sorted({n for _, n in reg.specs} | {s.distribution for s in reg.specs.values()})
+        broken = [b for b in reg.broken if name in (b.name, b.distribution)]
+        hint = "".join(f"; plugin '{b.name}' is broken: {b.error}" for b in broken)
+        raise RegistryError(f"no registered component or plugin '{name}'"
+                            f"{did_you_mean(name, names)}; {available(names)}{hint}")
+    results = [(s, r) for s in specs for r in check_component(s.cls, **params)]
     failed = [r for _, r in results if not r.passed]
     if as_json:
         typer.echo(json.dumps([{"kind": s.kind, **r.to_dict()} for s, r in results], indent=2))

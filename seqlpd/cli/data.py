@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from seqlpd.cli.common import os_errors_named, user_errors
+from seqlpd.cli.common import os_errors_named
 
 logger = logging.getLogger(__name__)
 
@@ -65,7 +65,7 @@ def register(app: typer.Typer) -> None:
             params["published_tr"] = True
         if partial:
             params["partial"] = True
-        with user_errors(), os_errors_named():
+        with os_errors_named():
             pos, heading, t = ground_truth_inputs(data, times, params)
             res = loop_ground_truth(pos, radius=radius, min_gap_frames=min_gap_frames,
                                     min_gap_seconds=min_gap_seconds, timestamps=t,

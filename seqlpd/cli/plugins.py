@@ -7,8 +7,6 @@ from typing import Any
 
 import typer
 
-from seqlpd.cli.common import user_errors
-
 
 def plugins_report(details: bool = False) -> dict[str, Any]:
     """The registry as plain data: components, loaded plugins, broken plugins, env vars.
@@ -45,8 +43,7 @@ def plugins_cmd(
     limits which third-party plugins load, SEQLPD_DISABLE_PLUGINS disables plugins by name,
     SEQLPD_TRACE_PLUGINS=1 logs hook calls (with -vv).
     """
-    with user_errors():
-        report = plugins_report(details)
+    report = plugins_report(details)
     if kind is not None:
         report["components"] = [c for c in report["components"] if c["kind"] == kind]
     if as_json:

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import typer
 
-from seqlpd.cli.common import check_output_file, user_errors
+from seqlpd.cli.common import check_output_file
 from seqlpd.errors import ConfigError, DataError
 
 DEMO_CONFIGS = ("demo.yaml", "demo_single_frame.yaml")
@@ -52,22 +52,19 @@ def run_cmd(
     from seqlpd.pipeline import Pipeline
 
     if not online and (threshold is not None or verifier is not None):
-        with user_errors():
-            flag = "--threshold" if threshold is not None else "--verifier"
-            raise ConfigError(f"{flag} applies to --online runs only; an offline run takes "
-                              f"its verifier from the config and reports every threshold")
+        flag = "--threshold" if threshold is not None else "--verifier"
+        raise ConfigError(f"{flag} applies to --online runs only; an offline run takes "
+                          f"its verifier from the config and reports every threshold")
     if online:
         from seqlpd.online.stream import run_online
 
         given = {} if threshold is None else {"threshold": threshold}
-        with user_errors():
-            folder, m = run_online(config, data, out, verifier=verifier, **given)
+        folder, m = run_online(config, data, out, verifier=verifier, **given)
         typer.echo(f"{m['n_closures']} closures over {m['n_frames']} frames, "
                    f"{m['ms_per_frame']['median']:.1f} ms/frame median; results in {folder}")
         return
-    with user_errors():
-        pipe = Pipeline.from_config(config)
-        res = pipe.run(pipe.open_dataset(data), out=out)
+    pipe = Pipeline.from_config(config)
+    res = pipe.run(pipe.open_dataset(data), out=out)
     _metrics_table([(pipe.cfg.name, res.metrics, res.folder)])
 
 
@@ -78,16 +75,15 @@ def demo_cmd(out: Path = typer.Option(Path("results"), "--out", help="results ro
 
     rows: list[tuple[str, dict[str, Any], Path | None]] = []
     cache: dict[str, np.ndarray] = {}
-    with user_errors():
-        for name in DEMO_CONFIGS:
-            pipe = Pipeline.from_config(name)
-            key = repr((pipe.resolved.get("dataset"), pipe.resolved["descriptor"]))
-            dataset = pipe.open_dataset()
-            res = pipe.run(dataset, out=out, descriptors=cache.get(key))
-            if key in cache:  # descriptor time belongs to the run that computed them
-                res.metrics["timing_ms"]["describe"] = rows[0][1]["timing_ms"]["describe"]
-            cache[key] = res.descriptors
-            rows.append((pipe.cfg.name, res.metrics, res.folder))
+    for name in DEMO_CONFIGS:
+        pipe = Pipeline.from_config(name)
+        key = repr((pipe.resolved.get("dataset"), pipe.resolved["descriptor"]))
+        dataset = pipe.open_dataset()
+        res = pipe.run(dataset, out=out, descriptors=cache.get(key))
+        if key in cache:  # descriptor time belongs to the run that computed them
+            res.metrics["timing_ms"]["describe"] = rows[0][1]["timing_ms"]["describe"]
+        cache[key] = res.descriptors
+        rows.append((pipe.cfg.name, res.metrics, res.folder))
     _metrics_table(rows)
 
 
@@ -104,25 +100,24 @@ def describe_cmd(
     from seqlpd.config.schema import ComponentBlock
     from seqlpd.data.formats import read_points
 
-    with user_errors():
-        params: dict[str, Any] = {}
-        for item in set_:
-            key, sep, value = item.partition("=")
-            if not sep or not key:
-                raise ConfigError(f"--set expects key=value, got {item!r}")
-            params[key] = yaml.safe_load(value)
-        check_output_file(out)
-        extractor = build_block("descriptor", ComponentBlock(type=descriptor, params=params))
-        clouds = [read_points(f) for f in files]
-        desc = extractor.describe(clouds)
-        tmp = out.with_name(out.name + ".tmp.npy")
-        try:
-            np.save(tmp, desc)
-            tmp.replace(out)
-        except OSError as exc:
-            tmp.unlink(missing_ok=True)
-            raise DataError(f"--out {out}: cannot write the descriptors ({exc.strerror or exc})"
-                            ) from exc
+    params: dict[str, Any] = {}
+    for item in set_:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"--set expects key=value, got {item!r}")
+        params[key] = yaml.safe_load(value)
+    check_output_file(out)
+    extractor = build_block("descriptor", ComponentBlock(type=descriptor, params=params))
+    clouds = [read_points(f) for f in files]
+    desc = extractor.describe(clouds)
+    tmp = out.with_name(out.name + ".tmp.npy")
+    try:
+        np.save(tmp, desc)
+        tmp.replace(out)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise DataError(f"--out {out}: cannot write the descriptors ({exc.strerror or exc})"
+                        ) from exc
     typer.echo(f"wrote {desc.shape[0]}x{desc.shape[1]} descriptors to {out}")
 
 

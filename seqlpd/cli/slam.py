@@ -6,8 +6,6 @@ from pathlib import Path
 
 import typer
 
-from seqlpd.cli.common import user_errors
-
 
 def slam_cmd(
     config: str = typer.Argument("demo.yaml", help="pipeline YAML (path or built-in name); "
@@ -22,8 +20,7 @@ def slam_cmd(
     corrected and the odometry trajectories under OUT/<name>_slam/<timestamp>/."""
     from seqlpd.slam.run import run_slam
 
-    with user_errors():
-        folder, m = run_slam(config, data, out, frames=frames, max_range=max_range)
+    folder, m = run_slam(config, data, out, frames=frames, max_range=max_range)
     ate = ""
     if "ate_corrected_m" in m:
         ate = (f"; ATE odometry {m['ate_odometry_m']:.2f} m, corrected "

@@ -6,8 +6,6 @@ from pathlib import Path
 
 import typer
 
-from seqlpd.cli.common import user_errors
-
 
 def register(app: typer.Typer) -> None:
     """Add the ``synth`` command."""
@@ -28,8 +26,7 @@ def register(app: typer.Typer) -> None:
         """Simulate a drive through a procedural world (or along a real KITTI trajectory)."""
         from seqlpd.sim import simulate
 
-        with user_errors():
-            folder = simulate(seed, frames, out, route=route, trajectory=trajectory,
-                              sensor=sensor, workers=workers, overwrite=overwrite)
+        folder = simulate(seed, frames, out, route=route, trajectory=trajectory,
+                          sensor=sensor, workers=workers, overwrite=overwrite)
         n = len(list((folder / "velodyne").glob("*.bin")))
         typer.echo(f"wrote {n} scans to {folder}")

@@ -264,7 +264,6 @@ def signature_matrix(points: np.ndarray, p: int = 4, q: int = 16, t: int = 16, l
                          f"M2DP needs a cloud with spatial extent")
     axes = pca_axes(centred, "skew" if sign_rule == "match" else sign_rule)
     if sign_rule == "match":
-        axes[:, 2] = pca_axes(centred, "matlab")[:, 2]
         axes[:, 1] = np.cross(axes[:, 2], axes[:, 0])
     axes = axes * np.array([flips[0], flips[1], 1.0])
     x_axis, y_axis = plane_axes(p, q)
@@ -373,8 +372,8 @@ class M2DP(DescriptorExtractor[M2DPParams]):
             return super().distance(a, b)
         d, v = self.base_dim, self.variants
         av, bv = a.reshape(len(a), v, d), b.reshape(len(b), v, d)
-        best = np.full((len(a), len(b)), np.inf)
-        for k in range(v):
+        best = super().distance(av[:, 0], bv[:, 0])
+        for k in range(1, v):
             best = np.minimum(best, super().distance(av[:, 0], bv[:, k]))
             best = np.minimum(best, super().distance(av[:, k], bv[:, 0]))
         return best

@@ -41,8 +41,10 @@ class KeyIndex:
     """Coarse keys of a growing map and their squared norms, kept in step with it.
 
     ``key_fn`` maps descriptors to keys (``None``: the descriptors are their own keys, and
-    only the norms are stored). The index follows the map by length: rows appended since the
-    last query are keyed then, each once; a shorter map (a rolled-back insert) drops the tail.
+    only the norms are stored). The index follows the map by length, and only up to the
+    query's ``limit``: rows that became matchable since the last query are keyed then, each
+    once. The query's own frame and the recent ones past the limit are never keyed, so an
+    insert that is rolled back (and its row then replaced) leaves no stale key behind.
     """
 
     def __init__(self, key_fn: KeyFn | None, top_k: int, spread: int) -> None:
@@ -73,13 +75,12 @@ class KeyIndex:
         self._n = n
         if self.key_fn is None:
             return np.asarray(descriptors, dtype=np.float32)
-        assert self._keys is not None
-        return self._keys[:n]
+        return np.zeros((0, 0), np.float32) if self._keys is None else self._keys[:n]
 
     def candidates(self, descriptors: np.ndarray, query: np.ndarray, limit: int) -> np.ndarray:
         """Sorted indices below ``limit`` near the ``(D,)`` query's key, from a map whose
         first rows are the ones seen before (``descriptors``, ``(N, D)``)."""
-        keys = self._sync(descriptors)
+        keys = self._sync(descriptors[:max(limit, 0)])
         q = np.asarray(query, np.float32)[None]
         qk = q[0] if self.key_fn is None else np.asarray(self.key_fn(q), np.float32)[0]
         return nearest_candidates(keys, qk, limit, self.top_k, self.spread, self._sq[:self._n])

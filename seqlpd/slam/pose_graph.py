@@ -73,7 +73,7 @@ class PoseGraph:
         self.graph = gtsam.NonlinearFactorGraph()
         self.odometry: list[np.ndarray] = []  # the caller's poses, as given
         self.loops: list[tuple[int, int, np.ndarray]] = []
-        self._estimate = np.zeros((0, 4, 4))  # corrected poses (odometry-propagated tail)
+        self._estimate: list[np.ndarray] = []  # corrected poses (odometry-propagated tail)
         self.loop_weights = np.zeros(0)
         """gnc: each loop edge's final weight (1 inlier, 0 rejected), after :meth:`optimize`."""
         p = self.params
@@ -96,7 +96,7 @@ class PoseGraph:
     def poses(self) -> np.ndarray:
         """``(N, 4, 4)`` corrected keyframe poses: the last optimisation's, and keyframes
         added since then carried on from it by their odometry."""
-        return self._estimate.copy()
+        return np.stack(self._estimate) if self._estimate else np.zeros((0, 4, 4))
 
     @property
     def correction(self) -> float:
@@ -104,7 +104,7 @@ class PoseGraph:
         loop edges have removed so far)."""
         if not self.odometry:
             return 0.0
-        return float(np.linalg.norm(self._estimate[-1, :3, 3] - self.odometry[-1][:3, 3]))
+        return float(np.linalg.norm(self._estimate[-1][:3, 3] - self.odometry[-1][:3, 3]))
 
     def add_pose(self, pose: np.ndarray) -> int:
         """Append a keyframe at the front end's pose; returns its index."""
@@ -122,7 +122,7 @@ class PoseGraph:
             self.graph.add(g.BetweenFactorPose3(i - 1, i, g.Pose3(rel), self._odo_noise))
             new = self._estimate[-1] @ rel
         self.odometry.append(t)
-        self._estimate = np.concatenate([self._estimate, new[None]])
+        self._estimate.append(new)
         return i
 
     def add_loop(self, query: int, match: int, relative_pose: np.ndarray) -> None:
@@ -166,7 +166,7 @@ class PoseGraph:
             self.loop_weights = np.asarray(opt.getWeights())[self._loop_factors]
         else:
             result = g.LevenbergMarquardtOptimizer(self.graph, initial, lm).optimize()
-        self._estimate = np.stack([result.atPose3(i).matrix() for i in range(len(self))])
+        self._estimate = [result.atPose3(i).matrix() for i in range(len(self))]
         logger.debug("pose graph: %d keyframes, %d loops, error %.4g -> %.4g", len(self),
                      len(self.loops), self.graph.error(initial), self.graph.error(result))
         return self.poses

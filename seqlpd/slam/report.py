@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from seqlpd.config.schema import EvaluationConfig
-from seqlpd.eval.trajectory import align_rigid, ate_rmse
+from seqlpd.eval.trajectory import aligned_errors, ate_by_axis, ate_rmse
 from seqlpd.online.params import OnlineClosure
 from seqlpd.slam.pose_graph import PoseGraph
 
@@ -38,8 +38,11 @@ def slam_metrics(dataset: Any, graph: PoseGraph, closures: list[OnlineClosure],
         from seqlpd.eval.poses import pose_errors
 
         truth = np.asarray(poses, np.float64)
-        out["ate_odometry_m"] = ate_rmse(np.stack(graph.odometry), truth)
-        out["ate_corrected_m"] = ate_rmse(graph.poses, truth)
+        odo, cor = np.stack(graph.odometry), graph.poses
+        out["ate_odometry_m"] = ate_rmse(odo, truth)
+        out["ate_corrected_m"] = ate_rmse(cor, truth)
+        out["ate_by_axis_m"] = {"odometry": ate_by_axis(odo, truth),
+                                "corrected": ate_by_axis(cor, truth)}
         if verified:
             est = np.stack([np.asarray(c.relative_pose) for c in verified])
             q = np.array([c.query for c in verified])
@@ -75,22 +78,17 @@ def plot_trajectories(path: Path, graph: PoseGraph, truth: np.ndarray | None) ->
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 6))
-    odo = np.stack(graph.odometry)[:, :3, 3]
-    cor = graph.poses[:, :3, 3]
+    tracks = {"odometry": np.stack(graph.odometry), "corrected": graph.poses}
+    xy = {k: v[:, :3, 3] for k, v in tracks.items()}
+    labels = {k: k for k in tracks}
     if truth is not None:
         g = np.asarray(truth)[:, :3, 3]
         ax.plot(g[:, 0], g[:, 1], "k-", lw=1.5, label="ground truth")
-        aligned = {}
-        for name, xyz in (("odometry", odo), ("corrected", cor)):
-            r, t = align_rigid(xyz, g)
-            aligned[name] = xyz @ r.T + t
-            errors = np.linalg.norm(aligned[name] - g, axis=1)
-            aligned[name + " ATE"] = np.array([np.sqrt((errors ** 2).mean())])
-        odo, cor = aligned["odometry"], aligned["corrected"]
-        labels = {k: f"{k} (ATE {aligned[k + ' ATE'][0]:.2f} m)" for k in ("odometry",
-                                                                         "corrected")}
-    else:
-        labels = {"odometry": "odometry", "corrected": "corrected"}
+        for k, poses in tracks.items():
+            err = aligned_errors(poses, truth)
+            xy[k] = g + err
+            labels[k] = f"{k} (ATE {np.sqrt((err * err).sum(axis=1).mean()):.2f} m)"
+    odo, cor = xy["odometry"], xy["corrected"]
     ax.plot(odo[:, 0], odo[:, 1], "r--", lw=1, label=labels["odometry"])
     ax.plot(cor[:, 0], cor[:, 1], "b-", lw=1, label=labels["corrected"])
     for q, m, _ in graph.loops:
