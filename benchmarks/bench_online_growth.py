@@ -6,7 +6,7 @@ looping route, 1 m per frame, poses given), for a pipeline config. M2DP-like con
 
     python benchmarks/bench_online_growth.py --config m2dp_metres.yaml --frames 9000
     python benchmarks/bench_online_growth.py --config m2dp.yaml --frames 9000
-    python benchmarks/bench_online_growth.py --config demo.yaml --frames 100000
+    python benchmarks/bench_online_growth.py --config demo.yaml --frames 100000 --segment 10000
 """
 
 from __future__ import annotations
@@ -34,6 +34,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--config", default="m2dp_metres.yaml")
     ap.add_argument("--frames", type=int, default=9000)
     ap.add_argument("--recluster", default="sync", help="online.recluster for the run")
+    ap.add_argument("--segment", type=int, default=None,
+                    help="adds per reported segment (default: a sixth of the drive)")
     ap.add_argument("--json", type=Path, default=None)
     _common.add_setup_only(ap)
     args = ap.parse_args(argv)
@@ -65,23 +67,28 @@ def main(argv: list[str] | None = None) -> None:
         ms[i] = (time.perf_counter() - t0) * 1e3
         rss[i] = _rss_mb()
     det.close()
-    seg = len(ms) // 6
+    seg = args.segment or len(ms) // 6
+    starts = range(0, len(ms) - seg + 1, seg)
     rows = [{"adds": [a, a + seg], "median_ms": float(np.median(ms[a:a + seg])),
              "p99_ms": float(np.percentile(ms[a:a + seg], 99)),
              "max_ms": float(ms[a:a + seg].max()), "rss_mb_end": float(rss[a + seg - 1])}
-            for a in range(0, 6 * seg, seg)]
-    stored_kb = dim * 4 / 1024
-    growth_kb = (rss[-1] - rss[seg - 1]) * 1024 / max(len(ms) - seg, 1)
+            for a in starts]
+    # what the map holds per frame: the descriptor, frame id, timestamp, metres, 4x4 pose
+    stored_kb = (dim * 4 + 3 * 8 + 16 * 8) / 1024
+    growth_kb = (rss[rows[-1]["adds"][1] - 1] - rss[seg - 1]) * 1024 / max(len(rows) - 1, 1)
+    ratio = rows[-1]["median_ms"] / rows[0]["median_ms"]
     print(f"{args.config}, {len(ms)} adds of {dim}-d descriptors, 2 CPUs, load average "
           f"{os.getloadavg()}")
     for r in rows:
         print(f"  adds {r['adds'][0]}-{r['adds'][1]}: median {r['median_ms']:.2f} ms, "
               f"p99 {r['p99_ms']:.2f} ms, max {r['max_ms']:.1f} ms, RSS {r['rss_mb_end']:.0f} MB")
-    print(f"  memory after the first sixth: {growth_kb:.2f} KB per frame; the descriptor "
-          f"itself is {stored_kb:.2f} KB")
-    out.write_text(json.dumps({"config": args.config, "dim": dim, "segments": rows,
-                               "rss_kb_per_frame": growth_kb,
-                               "descriptor_kb": stored_kb}, indent=2) + "\n")
+    print(f"  last segment's median / first's: {ratio:.2f}")
+    print(f"  RSS growth per {seg} adds after the first segment: {growth_kb / 1024:.1f} MB; "
+          f"the map stores {stored_kb * seg / 1024:.1f} MB per {seg} frames")
+    out.write_text(json.dumps({"config": args.config, "dim": dim, "segment": seg,
+                               "segments": rows, "median_ratio_last_first": ratio,
+                               "rss_mb_per_segment": growth_kb / 1024,
+                               "stored_mb_per_segment": stored_kb * seg / 1024}, indent=2) + "\n")
 
 
 def _rss_mb() -> float:

@@ -99,7 +99,7 @@ class Matcher(Component[P]):
             return
         self._check_finite(db[old:], old)
         if self.needs_travelled or travelled is not None:
-            t = self._check_travelled(travelled, len(db), "database")
+            t = self._check_travelled(travelled, len(db), "database", start=old - 1)
             if t is not None and self.travelled is not None and old and t[old - 1] != \
                     self.travelled[old - 1]:
                 self.fit(db, travelled)
@@ -157,8 +157,10 @@ class Matcher(Component[P]):
             raise InputError(f"matcher '{self.name}': {bad.size} database descriptors "
                              f"contain NaN or inf (first at row {int(bad[0])})")
 
-    def _check_travelled(self, travelled: np.ndarray | None, n: int, what: str
-                         ) -> np.ndarray | None:
+    def _check_travelled(self, travelled: np.ndarray | None, n: int, what: str,
+                         start: int = 0) -> np.ndarray | None:
+        """The travelled distances as float64; only rows ``start:`` are checked (the rest
+        were, when they were fitted), so a growing map costs O(new rows) per extend."""
         if travelled is None:
             if self.needs_travelled:
                 raise InputError(f"matcher '{self.name}' measures sequences in metres, so the "
@@ -168,7 +170,8 @@ class Matcher(Component[P]):
         if t.shape != (n,):
             raise InputError(f"matcher '{self.name}': {t.size} travelled distances for {n} "
                              f"{what} rows")
-        if not np.isfinite(t).all() or (n > 1 and (np.diff(t) < 0).any()):
+        tail = t[max(start, 0):]
+        if not np.isfinite(tail).all() or (tail.size > 1 and (np.diff(tail) < 0).any()):
             raise InputError(f"matcher '{self.name}': the {what}'s travelled distances must be "
                              f"finite and non-decreasing (a pose missing?)")
         return t

@@ -50,11 +50,9 @@ class MapState:
                points: np.ndarray | None) -> int:
         """Add one entry and return its index."""
         if self._n == len(self._desc):
-            grow = max(1024, len(self._desc))
-            self._desc = np.concatenate([self._desc, np.empty((grow, self.dim), np.float32)])
-            self._frame = np.concatenate([self._frame, np.empty(grow, np.int64)])
-            self._ts = np.concatenate([self._ts, np.empty(grow, np.float64)])
-            self._travel = np.concatenate([self._travel, np.empty(grow, np.float64)])
+            cap = len(self._desc) + max(1024, len(self._desc))
+            self._desc, self._frame, self._ts, self._travel = (
+                _grown(a, cap, self._n) for a in (self._desc, self._frame, self._ts, self._travel))
         i = self._n
         self._desc[i] = desc
         self._frame[i] = frame
@@ -83,3 +81,11 @@ class MapState:
         if prev is None:
             return float("nan")
         return float(self._travel[self._n - 1] + np.linalg.norm(pose[:3, 3] - prev[:3, 3]))
+
+
+def _grown(a: np.ndarray, capacity: int, n: int) -> np.ndarray:
+    """A larger buffer holding ``a``'s first ``n`` rows; the rest is left unwritten, so the
+    spare capacity costs address space, not resident memory, until it is filled."""
+    out = np.empty((capacity, *a.shape[1:]), dtype=a.dtype)
+    out[:n] = a[:n]
+    return out
