@@ -2,8 +2,7 @@
 the corrected trajectory, closures found and right (1 m / 2 degrees), time per scan.
 
 Each drive is ``NAME:SEED[:STRIDE[:SENSOR]]``, e.g. ``kitti00:702:3:vlp16`` (every third
-scan, about 3 m apart). KISS-SLAM is not run here: it needs open3d and map_closures, whose
-numpy pin conflicts with seqlpd's environment.
+scan, about 3 m apart). KISS-SLAM runs beside it in ``bench_kiss_slam.py`` (its own environment).
 
     python benchmarks/bench_slam.py --drive kitti00:702:3 --drive kitti08:704:3
 """
@@ -36,6 +35,32 @@ def drive_block(spec: str) -> dict[str, Any]:
     return block
 
 
+def seqlpd_slam_row(spec: str, config: str) -> dict[str, Any]:
+    """``seqlpd slam``'s loop on one drive: ATEs, closures, time per scan (printed too)."""
+    from seqlpd.config.loader import load_config
+    from seqlpd.slam.run import run_slam
+
+    _, cfg = load_config(config)
+    cfg["dataset"] = drive_block(spec)
+    cfg["runtime"] = {"progress": False, "plots": False}
+    with tempfile.TemporaryDirectory() as tmp:
+        _, m = run_slam(cfg, None, Path(tmp))
+    ms = m["ms_per_scan"]
+    r = {"drive": spec, **{k: m[k] for k in (
+        "n_frames", "n_closures", "n_closures_right", "ate_odometry_m", "ate_corrected_m",
+        "wall_s", "ate_by_axis_m")}, "ms_per_scan_median": ms["total"]["median"],
+        "ms_per_scan_mean": ms["total"]["mean"]}
+    axes = r["ate_by_axis_m"]
+    print(f"{spec}: {r['n_frames']} scans, ATE KISS-ICP {r['ate_odometry_m']:.2f} m, "
+          f"seqlpd slam {r['ate_corrected_m']:.2f} m (planar "
+          f"{axes['odometry']['planar']:.2f} -> {axes['corrected']['planar']:.2f} m, "
+          f"vertical {axes['odometry']['vertical']:.2f} -> "
+          f"{axes['corrected']['vertical']:.2f} m); {r['n_closures']} closures, "
+          f"{r['n_closures_right']} right; {r['ms_per_scan_median']:.0f} ms/scan median, "
+          f"{r['ms_per_scan_mean']:.0f} mean", flush=True)
+    return r
+
+
 def main(argv: list[str] | None = None) -> None:
     """Run ``seqlpd slam``'s loop on each drive; print and write one row per drive."""
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
@@ -50,31 +75,8 @@ def main(argv: list[str] | None = None) -> None:
     out = _common.prepare_output(args.json or _common.RESULTS / "slam.json")
     if args.setup_only:
         return
-    from seqlpd.config.loader import load_config
-    from seqlpd.slam.run import run_slam
-
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
-    rows: list[dict[str, Any]] = []
-    for spec in drives:
-        _, cfg = load_config(args.config)
-        cfg["dataset"] = drive_block(spec)
-        cfg["runtime"] = {"progress": False, "plots": False}
-        with tempfile.TemporaryDirectory() as tmp:
-            _, m = run_slam(cfg, None, Path(tmp))
-        ms = m["ms_per_scan"]
-        rows.append({"drive": spec, **{k: m[k] for k in (
-            "n_frames", "n_closures", "n_closures_right", "ate_odometry_m", "ate_corrected_m",
-            "wall_s", "ate_by_axis_m")}, "ms_per_scan_median": ms["total"]["median"],
-            "ms_per_scan_mean": ms["total"]["mean"]})
-        r = rows[-1]
-        axes = r["ate_by_axis_m"]
-        print(f"{spec}: {r['n_frames']} scans, ATE KISS-ICP {r['ate_odometry_m']:.2f} m, "
-              f"seqlpd slam {r['ate_corrected_m']:.2f} m (planar "
-              f"{axes['odometry']['planar']:.2f} -> {axes['corrected']['planar']:.2f} m, "
-              f"vertical {axes['odometry']['vertical']:.2f} -> "
-              f"{axes['corrected']['vertical']:.2f} m); {r['n_closures']} closures, "
-              f"{r['n_closures_right']} right; {r['ms_per_scan_median']:.0f} ms/scan median, "
-              f"{r['ms_per_scan_mean']:.0f} mean", flush=True)
+    rows = [seqlpd_slam_row(spec, args.config) for spec in drives]
     out.write_text(json.dumps(rows, indent=2) + "\n")
 
 

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
 
 
 class SeqlpdError(Exception):
@@ -49,3 +52,17 @@ def available(choices: Iterable[str]) -> str:
     """Format the sorted list of valid names for an error message."""
     names = sorted(choices)
     return "available: " + (", ".join(names) if names else "(none)")
+
+
+def as_real_array(value: Any, what: str, dtype: Any = "float64") -> np.ndarray:
+    """``value`` as an array of ``dtype`` when it holds real numbers (integers or floats);
+    an :class:`InputError` naming ``what`` otherwise: complex numbers (whose imaginary part a
+    cast would drop), booleans, strings, dates, objects or ragged nesting."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{what}: not an array of numbers ({type(value).__name__})") from exc
+    if arr.dtype.kind not in "iuf":
+        raise InputError(f"{what}: has dtype {arr.dtype}; expected real numbers (integers or "
+                         f"floats)")
+    return arr.astype(dtype, copy=False)

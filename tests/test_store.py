@@ -135,7 +135,7 @@ def test_components_detector_checked_against_config(tmp_path: Path) -> None:
 def test_not_a_database(tmp_path: Path) -> None:
     p = tmp_path / "x.db"
     p.write_bytes(b"this is not sqlite" * 100)
-    with pytest.raises(DataError, match="not a readable detector database"):
+    with pytest.raises(DataError, match="not a SQLite file"):
         LoopDetector.load(p)
     with pytest.raises(DataError, match="no such detector database"):
         LoopDetector.load(tmp_path / "missing.db")

@@ -82,6 +82,8 @@ def check_output_file(out: Path) -> None:
         raise DataError(f"--out {out}: a folder, not a file; name the file to write, e.g. "
                         f"{out / 'descriptors.npy'}")
     parent = out.parent
+    if parent.exists() and not parent.is_dir():
+        raise DataError(f"--out {out}: {parent} is a file, not a folder")
     if not parent.is_dir():
         raise DataError(f"--out {out}: the folder {parent} does not exist; create it first")
     if not os.access(parent, os.W_OK | os.X_OK):

@@ -31,6 +31,9 @@ def finalize_points(points: np.ndarray, source: str | os.PathLike[str]) -> np.nd
 
     ``source`` names the file in the warning and in the error.
     """
+    if np.iscomplexobj(points):
+        raise DataError(f"{source}: points are complex numbers ({np.asarray(points).dtype}); "
+                        f"a scan holds real coordinates")
     pts = np.asarray(points, dtype=np.float32)
     if pts.ndim != 2 or pts.shape[1] < 3:
         raise DataError(f"{source}: expected (N, 3) or (N, 4) points, got shape {pts.shape}")
@@ -67,9 +70,10 @@ def read_npy(path: str | os.PathLike[str]) -> np.ndarray:
         data = np.load(p, allow_pickle=False)
     except (ValueError, OSError, EOFError) as exc:
         raise DataError(f"{p}: not a readable .npy array of points ({exc})") from exc
-    if data.ndim != 2 or data.shape[1] not in (3, 4) or not np.issubdtype(data.dtype, np.number):
-        raise DataError(f"{p}: expected a numeric (N, 3) or (N, 4) array, got {data.dtype} "
-                        f"with shape {data.shape}")
+    real = np.issubdtype(data.dtype, np.floating) or np.issubdtype(data.dtype, np.integer)
+    if data.ndim != 2 or data.shape[1] not in (3, 4) or not real:
+        raise DataError(f"{p}: expected a numeric (N, 3) or (N, 4) array of real numbers "
+                        f"(float or int), got {data.dtype} with shape {data.shape}")
     return finalize_points(data, p)
 
 

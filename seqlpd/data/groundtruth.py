@@ -108,6 +108,10 @@ def loop_ground_truth(positions_or_poses: np.ndarray, *, radius: float = 4.0,
     if not np.isfinite(radius) or radius <= 0 or min_gap_frames < 0:
         raise InputError(f"radius must be > 0 and min_gap_frames >= 0 (got {radius}, "
                          f"{min_gap_frames})")
+    if min_gap_seconds is not None and not (np.isfinite(min_gap_seconds)
+                                            and min_gap_seconds >= 0):
+        raise InputError(f"min_gap_seconds must be a finite number of seconds >= 0 (got "
+                         f"{min_gap_seconds})")
     pos, head = ground_plane(positions_or_poses)
     if headings is not None:
         head = np.asarray(headings, dtype=np.float64)

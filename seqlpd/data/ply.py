@@ -51,6 +51,11 @@ def read_ply(path: str | os.PathLike[str]) -> np.ndarray:
         except ValueError as exc:
             raise DataError(f"{p}: PLY ASCII vertex rows are not numeric or differ in "
                             f"length (expected {len(props)} values)") from exc
+        if n == 0:
+            flat = flat.reshape(0, len(props))
+        if flat.shape[1] != len(props):
+            raise DataError(f"{p}: PLY ASCII vertex rows have {flat.shape[1]} values, the "
+                            f"header declares {len(props)} properties ({', '.join(names)})")
         rec = {name: flat[:, i] for i, name in enumerate(names)}
     else:
         dtype = np.dtype([(name, _FORMATS[fmt] + code) for name, code in props])
@@ -84,8 +89,17 @@ def _parse_header(lines: list[str], p: Path) -> tuple[str, int, list[tuple[str, 
             if element != "vertex":
                 raise DataError(f"{p}: PLY element {element!r} precedes 'vertex'; only files "
                                 f"whose first element is vertex are supported")
-            n = int(tok[2])
+            try:
+                n = int(tok[2])
+            except (IndexError, ValueError):
+                n = -1
+            if n < 0:
+                raise DataError(f"{p}: malformed PLY header line {line.strip()!r}: the vertex "
+                                f"count must be a whole number, 0 or more")
         elif tok[0] == "property" and element == "vertex":
+            if len(tok) < 3:
+                raise DataError(f"{p}: malformed PLY header line {line.strip()!r}: a property "
+                                f"needs a type and a name, e.g. 'property float x'")
             if tok[1] == "list":
                 raise DataError(f"{p}: PLY vertex property {tok[-1]!r} is a list; vertex "
                                 f"properties must be scalars")

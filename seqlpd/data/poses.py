@@ -22,10 +22,13 @@ def _read_text(p: Path) -> str:
 def read_kitti_poses(path: str | os.PathLike[str]) -> np.ndarray:
     """Read a KITTI poses file: one pose per line, 12 (row-major 3x4) or 16 numbers.
 
-    Returns ``(N, 4, 4)`` float64. The file's frame (camera or LiDAR) is not changed.
+    Returns ``(N, 4, 4)`` float64. The file's frame (camera or LiDAR) is not changed. A line
+    that is not a rigid transform (a scaled, sheared or mirrored rotation, a bottom row other
+    than ``0 0 0 1``) is a DataError naming it.
     """
     p = Path(path)
     rows = []
+    linenos = []
     for lineno, line in enumerate(_read_text(p).splitlines(), start=1):
         if not line.strip():
             continue
@@ -43,15 +46,33 @@ def read_kitti_poses(path: str | os.PathLike[str]) -> np.ndarray:
                             f"a rotation and a translation (or give the 12 numbers of its "
                             f"3x4 top rows)")
         rows.append(vals[:12])
+        linenos.append(lineno)
     if not rows:
         raise DataError(f"{p}: poses file is empty")
     arr = np.asarray(rows, dtype=np.float64).reshape(-1, 3, 4)
     if not np.isfinite(arr).all():
         bad = int(np.flatnonzero(~np.isfinite(arr).reshape(len(arr), -1).all(axis=1))[0]) + 1
         raise DataError(f"{p}: pose {bad} holds NaN or inf")
+    _check_rigid_rows(arr, linenos, p)
     out = np.tile(np.eye(4), (arr.shape[0], 1, 1))
     out[:, :3, :] = arr
     return out
+
+
+def _check_rigid_rows(arr: np.ndarray, linenos: list[int], p: Path) -> None:
+    """Refuse a pose whose rotation is not orthonormal with determinant +1 (a scaled, sheared
+    or mirrored matrix is not a pose), naming its line."""
+    from seqlpd.export.common import RIGID_TOL
+
+    r = arr[:, :, :3]
+    ortho = np.abs(np.einsum("nji,njk->nik", r, r) - np.eye(3)).max(axis=(1, 2))
+    det = np.linalg.det(r)
+    bad = np.flatnonzero((ortho > RIGID_TOL) | (np.abs(det - 1.0) > RIGID_TOL))
+    if bad.size:
+        i = int(bad[0])
+        raise DataError(f"{p}: line {linenos[i]} (pose {i + 1}) is not rigid (max |R^T R - I| "
+                        f"= {ortho[i]:.3g}, det R = {det[i]:.6g}); a pose is a rotation and a "
+                        f"translation: R orthonormal with det +1 ({bad.size} such lines)")
 
 
 def write_kitti_poses(path: str | os.PathLike[str], poses: np.ndarray) -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from seqlpd.errors import InputError
+from seqlpd.errors import InputError, as_real_array
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
@@ -32,7 +32,7 @@ RIGID_TOL = 1e-3
 
 def check_pose(pose: np.ndarray, *, what: str) -> np.ndarray:
     """Validate a finite 4x4 rigid transform and return it as float64."""
-    t = np.asarray(pose, dtype=np.float64)
+    t = as_real_array(pose, what)
     if t.shape == (3, 4):
         t = np.vstack([t, [0.0, 0.0, 0.0, 1.0]])
     if t.shape != (4, 4):
@@ -61,7 +61,7 @@ def _check_rigid(p: np.ndarray, what: str) -> None:
 
 def check_poses(poses: np.ndarray, *, what: str) -> np.ndarray:
     """Validate ``(N, 4, 4)`` (or ``(N, 3, 4)``) finite poses and return them as float64."""
-    p = np.asarray(poses, dtype=np.float64)
+    p = as_real_array(poses, what)
     if p.ndim != 3 or p.shape[1:] not in ((4, 4), (3, 4)):
         raise InputError(f"{what}: expected (N, 4, 4) poses, got shape {p.shape}")
     if not np.isfinite(p).all():

@@ -145,6 +145,12 @@ def _checked(meta: dict[str, Any], p: Path) -> Checkpoint:
     if not isinstance(sd, dict) or not all(isinstance(v, torch.Tensor) for v in sd.values()):
         raise DataError(f"checkpoint {p}: 'state_dict' is missing or not a mapping of names to "
                         f"tensors (got {type(sd).__name__})")
+    for name, tensor in sd.items():
+        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            n_bad = int((~torch.isfinite(tensor)).sum())
+            raise DataError(f"checkpoint {p}: weight '{name}' holds NaN or inf ({n_bad} of "
+                            f"{tensor.numel()} values); the file is corrupt or its training "
+                            f"diverged: use another checkpoint")
     parts: dict[str, dict[str, Any]] = {}
     for key in ("arch_params", "config", "metrics", "extra"):
         value = meta.get(key, {})

@@ -22,6 +22,7 @@ Policy:
 
 from __future__ import annotations
 
+import itertools
 import logging
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
@@ -67,6 +68,11 @@ class IncrementalClusters:
         self.n_reclusterings = 0
         self._pool: ThreadPoolExecutor | None = None
         self._job: Future[ClusterState] | None = None
+        # Labels in a buffer with spare capacity (``state.labels`` is a view of it) and each
+        # cluster's members in order, so labelling a frame and listing the candidates of a
+        # query cost O(1) amortised and O(members of the chosen clusters), not O(map).
+        self._buf = np.zeros(0, np.int64)
+        self._members: list[list[int]] = []
 
     # ---- full clustering -------------------------------------------------------------
     def cluster(self, snapshot: np.ndarray) -> ClusterState:
@@ -128,7 +134,7 @@ class IncrementalClusters:
 
     def install(self, state: ClusterState, db: np.ndarray) -> None:
         """Route with ``state`` from now on; rows of ``db`` it did not see are assigned."""
-        self.state = state
+        self._adopt(state)
         self.n_reclusterings += 1
         for i in range(state.n_clustered, len(db)):  # frames added while the job ran
             self.assign(db[i], i)
@@ -139,7 +145,9 @@ class IncrementalClusters:
                 pending: tuple[int, int] | None = None) -> None:
         """Take a saved routing state as it was; ``pending`` (descriptors clustered, install
         frame) restarts the job that was running when it was saved, on the same rows."""
-        self.state = state
+        self.state = None
+        if state is not None:
+            self._adopt(state)
         self.n_reclusterings = n_reclusterings
         if pending is not None:
             n_snap, install_at = pending
@@ -159,6 +167,17 @@ class IncrementalClusters:
             self._pool.shutdown(wait=True)
             self._pool = None
 
+    def _adopt(self, state: ClusterState) -> None:
+        """Take ``state`` and index its labels: the buffer and each cluster's members."""
+        labels = np.asarray(state.labels, np.int64)
+        self._buf = np.empty(max(2 * len(labels), 1024), np.int64)
+        self._buf[:len(labels)] = labels
+        state.labels = self._buf[:len(labels)]
+        order = np.argsort(labels, kind="stable")
+        bounds = np.searchsorted(labels[order], np.arange(len(state.centres) + 1))
+        self._members = [order[a:b].tolist() for a, b in itertools.pairwise(bounds)]
+        self.state = state
+
     # ---- incremental assignment and routing ------------------------------------------
     def assign(self, x: np.ndarray, index: int) -> int:
         """Label database entry ``index`` (descriptor ``x``); a new cluster beyond the cap."""
@@ -175,7 +194,14 @@ class IncrementalClusters:
             s.centres = np.vstack([s.centres, x[None]])
             s.keys = np.vstack([s.keys, x[None]])
             s.key_index = np.append(s.key_index, index)
-        s.labels = np.append(s.labels, k)
+            self._members.append([])
+        if index == len(self._buf):
+            grown = np.empty(2 * len(self._buf), np.int64)
+            grown[:index] = self._buf[:index]
+            self._buf = grown
+        self._buf[index] = k
+        s.labels = self._buf[:index + 1]
+        self._members[k].append(index)
         return k
 
     def undo_assign(self, index: int) -> None:
@@ -183,11 +209,14 @@ class IncrementalClusters:
         s = self.state
         if s is None or len(s.labels) <= index:
             return
-        s.labels = s.labels[:index]
+        for i in range(len(s.labels) - 1, index - 1, -1):  # newest first, as they came
+            self._members[int(s.labels[i])].pop()
+        s.labels = self._buf[:index]
         opened = s.key_index >= index
         if opened.any():
             keep = ~opened
             s.centres, s.keys, s.key_index = s.centres[keep], s.keys[keep], s.key_index[keep]
+            self._members = [m for m, k in zip(self._members, keep, strict=True) if k]
 
     def candidates(self, query: np.ndarray, limit: int) -> np.ndarray | None:
         """Entries below ``limit`` in the clusters nearest ``query``; None = search all."""
@@ -195,5 +224,7 @@ class IncrementalClusters:
         if s is None:
             return None
         top = route_clusters(s.keys, query, self.top_clusters)
-        labels = s.labels[:limit]
-        return np.flatnonzero(np.isin(labels, top)).astype(np.int64)
+        found = [np.asarray(self._members[int(k)], np.int64) for k in top]
+        # members are in insertion order, so those below ``limit`` are a prefix of each
+        kept = [m[:np.searchsorted(m, limit)] for m in found]
+        return np.sort(np.concatenate(kept)) if kept else np.zeros(0, np.int64)

@@ -25,7 +25,7 @@ from seqlpd.assembly import Assembly, ConfigSource, VerifierSpec, assemble, from
 from seqlpd.core.clusterer import Clusterer
 from seqlpd.core.descriptor import DescriptorExtractor
 from seqlpd.core.matcher import Matcher
-from seqlpd.errors import InputError
+from seqlpd.errors import InputError, as_real_array
 from seqlpd.export.common import check_pose
 from seqlpd.matching.nearest import KeyIndex, coarse_key
 from seqlpd.online.clusters import IncrementalClusters
@@ -253,7 +253,7 @@ class LoopDetector:
             raise InputError("the detector was closed; load it again to continue the stream")
 
     def _check_descriptor(self, descriptor: Any) -> np.ndarray:
-        d = np.asarray(descriptor, dtype=np.float32)
+        d = as_real_array(descriptor, "descriptor", np.float32)
         if d.ndim == 2 and d.shape[0] == 1:
             d = d[0]
         if d.shape != (self.descriptor.dim,):

@@ -75,6 +75,21 @@ def _connect(path: Path, *, read_only: bool = False) -> Iterator[sqlite3.Connect
         yield con
 
 
+def _check_header(path: Path) -> None:
+    """Refuse, before SQLite opens it, a file that is not a rollback-journal SQLite database:
+    seqlpd maps never use WAL, and opening another application's WAL database would leave
+    ``-wal`` / ``-shm`` files beside it."""
+    with open(path, "rb") as f:
+        head = f.read(20)
+    if not head:
+        raise DataError(f"{path}: an empty file, not a seqlpd map")
+    if len(head) < 20 or head[:16] != b"SQLite format 3\x00":
+        raise DataError(f"{path}: not a SQLite file, so not a seqlpd map (it may be truncated)")
+    if head[18] == 2 or head[19] == 2:
+        raise DataError(f"{path}: a SQLite database in WAL mode, which seqlpd maps never "
+                        f"use: another application's file; choose another file name")
+
+
 def _check_is_map(con: sqlite3.Connection, path: Path) -> None:
     """Refuse a SQLite file made by another application (tables of its own, or a meta table
     without seqlpd's marker)."""
@@ -100,6 +115,8 @@ def save_state(path: str | Path, state: dict[str, Any]) -> None:
     """
     path = Path(path)
     if path.exists():
+        if path.is_file() and path.stat().st_size:
+            _check_header(path)
         _write(path, path, state)
         return
     # The first save is written beside the map and renamed onto it once committed, so the
@@ -170,6 +187,7 @@ def load_state(path: str | Path) -> dict[str, Any]:
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: no such detector database")
+    _check_header(path)
     try:
         with _connect(path, read_only=True) as con:
             con.execute("BEGIN")  # one read transaction: a concurrent save is seen whole or not

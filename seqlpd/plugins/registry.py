@@ -260,7 +260,7 @@ def registry_from_manager(pm: pluggy.PluginManager, infos: dict[str, PluginInfo]
                 caller(register=register)
             except DuplicateComponentError:
                 raise
-            except Exception as exc:  # e.g. a lazy import inside the hook failing
+            except (Exception, SystemExit) as exc:  # e.g. a lazy import failing, a sys.exit()
                 logger.debug("plugin %s: %s raised", info.name, hook, exc_info=True)
                 reg.broken.append(BrokenPlugin(info.name, info.distribution, info.version,
                                                f"{hook}: {describe(exc)}"))
