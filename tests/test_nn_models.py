@@ -69,3 +69,19 @@ def test_edgeconv_equals_explicit_edge_tensor() -> None:
     ref = conv.act(conv.bn1(conv.conv1(edge)))
     ref = conv.act(conv.bn2(conv.conv2(ref))).amax(dim=3)
     torch.testing.assert_close(conv(x, idx), ref, atol=1e-5, rtol=1e-5)
+
+
+def test_untrained_pointnetvlad_tells_clouds_apart_in_eval_mode() -> None:
+    """With PyTorch's default init the main convs (no BatchNorm after them) shrink the signal
+    while their biases stay, so every eval-mode descriptor nearly coincided (mean squared
+    distance about 2e-5) and training first destroyed what little told them apart. The TF
+    init (Glorot weights, zero biases) keeps them apart."""
+    torch.manual_seed(0)
+    net = PointNetVLAD().eval()
+    clouds = torch.rand(8, 256, 3) * 2 - 1
+    with torch.no_grad():
+        d = net(clouds)
+    sq = torch.cdist(d, d).pow(2)[~torch.eye(8, dtype=torch.bool)]
+    assert float(sq.mean()) > 1e-3
+    conv = net.mlp2[0]
+    assert isinstance(conv, torch.nn.Conv1d) and float(conv.bias.abs().max()) == 0.0

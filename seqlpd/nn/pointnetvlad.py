@@ -12,6 +12,20 @@ from seqlpd.nn.netvlad import NetVLAD
 from seqlpd.nn.tnet import TNet
 
 
+def tf_init(layer: nn.Conv1d | nn.Linear) -> nn.Conv1d | nn.Linear:
+    """Glorot-uniform weights and zero biases, as the original TensorFlow layers start.
+
+    PyTorch's default (weights of std 1/sqrt(3 fan_in), random biases) shrinks the signal about
+    0.4x per layer while the biases stay, so the 1024-d point features of an untrained network
+    are mostly one constant vector: in eval mode all descriptors nearly coincide, while in train
+    mode the BatchNorm layers after the VLAD projection blow their differences up, and the
+    first training steps wiped out what the untrained network could tell apart."""
+    nn.init.xavier_uniform_(layer.weight)
+    if layer.bias is not None:
+        nn.init.zeros_(layer.bias)
+    return layer
+
+
 def point_convs(channels: list[int], *, bn: bool = False) -> nn.Sequential:
     """Shared per-point 1x1 convs with ReLU (BN optional: the original main convs have none)."""
     layers: list[nn.Module] = []
@@ -37,6 +51,9 @@ class PointNetVLAD(nn.Module):
         self.mlp1 = point_convs([3, 64, 64])
         self.feature_tnet = TNet(64)
         self.mlp2 = point_convs([64, 64, 128, 1024])
+        for layer in (*self.mlp1, *self.mlp2):  # no BatchNorm follows them: start as TF does
+            if isinstance(layer, nn.Conv1d):
+                tf_init(layer)
         self.vlad = NetVLAD(1024, clusters, output_dim, gating)
 
     def forward(self, points: torch.Tensor) -> torch.Tensor:
