@@ -65,3 +65,27 @@ def test_metres_need_travelled_distances() -> None:
     m = build("matcher", "seqslam", **MATCHER, spacing=2.0)
     with pytest.raises(InputError, match="metres travelled"):
         m.fit(desc)
+
+
+@pytest.mark.parametrize("contrast", [0, 4])
+@pytest.mark.parametrize("spread_out", [False, True])
+def test_differences_equal_the_distance_at_every_trajectory_point(contrast: int,
+                                                                  spread_out: bool) -> None:
+    """Candidates close together (one comparison of every visited row with every step) and
+    spread over the map (each step against its own rows) give the distance itself."""
+    rng = np.random.default_rng(3)
+    n = 3000
+    db = rng.normal(size=(n, 16)).astype(np.float32)
+    m = build("matcher", "seqslam", ds=5, spacing=4.0, max_frames=30, contrast_window=contrast)
+    m.fit(db, travelled=np.arange(n, dtype=float))
+    m.query_travelled = np.arange(n - 30, n, dtype=float)
+    top = rng.choice(n - 100, 40, replace=False) if spread_out else 1000 + np.arange(40)
+    cand = np.unique(top)
+    q, idx, valid = m._metre_trajectories(db[n - 30:], cand, m.velocities(), n - 50)
+    enhanced, raw = m._differences(q, np.where(valid, idx, 0), valid, n - 50)
+    c, v, t = np.nonzero(valid)
+    want = np.linalg.norm(db[idx[c, v, t]] - q[t], axis=1)
+    np.testing.assert_allclose(raw[c, v, t], want, rtol=1e-4, atol=1e-4)
+    assert (raw[~valid] == 0).all()
+    if contrast == 0:
+        np.testing.assert_array_equal(enhanced, raw)

@@ -164,9 +164,40 @@ class SeqSLAM(Matcher[SeqSLAMParams]):
 
     def _differences(self, q: np.ndarray, idx: np.ndarray, valid: np.ndarray,
                      limit: int) -> tuple[np.ndarray, np.ndarray]:
-        """Enhanced and raw differences at every trajectory point, ``(C, V, T)`` each."""
+        """Enhanced and raw differences at every trajectory point, ``(C, V, T)`` each (0 where
+        ``valid`` is False).
+
+        Each query step needs only the rows that trajectories visit at that step. Where those
+        rows overlap little across steps (candidates spread over a large map), each step is
+        compared with its own rows, up to T times fewer distances than every visited row
+        against every step; otherwise one comparison of all visited rows serves all steps.
+        """
         h = self.params.contrast_window // 2
-        rows = np.unique(idx[valid])
+        steps = [np.unique(idx[..., t][valid[..., t]]) for t in range(q.shape[0])]
+        union = np.unique(np.concatenate(steps))
+        enhanced, raw = np.zeros(idx.shape), np.zeros(idx.shape)
+        if sum(r.size for r in steps) >= 0.75 * union.size * len(steps):
+            at, enh = self._row_differences(q, union, h, limit)
+            pos = np.searchsorted(union, idx)
+            for t in range(q.shape[0]):
+                sel = valid[..., t]
+                raw[..., t][sel] = at[pos[..., t][sel], t]
+                enhanced[..., t][sel] = enh[pos[..., t][sel], t]
+            return enhanced, raw
+        for t, rows in enumerate(steps):
+            if rows.size == 0:
+                continue
+            sel = valid[..., t]
+            at, enh = self._row_differences(q[t:t + 1], rows, h, limit)
+            pos = np.searchsorted(rows, idx[..., t][sel])
+            raw[..., t][sel] = at[pos, 0]
+            enhanced[..., t][sel] = enh[pos, 0]
+        return enhanced, raw
+
+    def _row_differences(self, q: np.ndarray, rows: np.ndarray, h: int,
+                         limit: int) -> tuple[np.ndarray, np.ndarray]:
+        """Raw and contrast-enhanced differences ``(R, L)`` between sorted ``rows`` and the
+        ``(L, D)`` query steps ``q``; the contrast window spans ``h`` rows on either side."""
         span = np.arange(-h, h + 1)
         need = np.unique(np.clip(rows[:, None] + span[None], 0, limit - 1))
         if self.distance_fn is not None:
@@ -174,22 +205,17 @@ class SeqSLAM(Matcher[SeqSLAMParams]):
         else:
             q_sq = np.einsum("ij,ij->i", q, q)
             d2 = self.db_sq[need, None] - 2.0 * (self.db[need] @ q.T) + q_sq[None]
-            dist = np.sqrt(np.maximum(d2, 0.0))  # (len(need), T)
+            dist = np.sqrt(np.maximum(d2, 0.0))  # (len(need), L)
         at_rows = dist[np.searchsorted(need, rows)]
-        if h > 0:
-            win = rows[:, None] + span[None]
-            inside = (win >= 0) & (win < limit)
-            w = dist[np.searchsorted(need, np.clip(win, 0, limit - 1))]  # (R, 2h+1, T)
-            cnt = inside.sum(1)[:, None]
-            mean = (w * inside[..., None]).sum(1) / cnt
-            var = (((w - mean[:, None]) ** 2) * inside[..., None]).sum(1) / cnt
-            enh_rows = (at_rows - mean) / (np.sqrt(var) + 1e-6)
-        else:
-            enh_rows = at_rows
-        pos = np.searchsorted(rows, idx)
-        t = np.arange(q.shape[0])[None, None, :]
-        pos = np.clip(pos, 0, rows.size - 1)
-        return enh_rows[pos, t], at_rows[pos, t]
+        if h == 0:
+            return at_rows, at_rows
+        win = rows[:, None] + span[None]
+        inside = (win >= 0) & (win < limit)
+        w = dist[np.searchsorted(need, np.clip(win, 0, limit - 1))]  # (R, 2h+1, L)
+        cnt = inside.sum(1)[:, None]
+        mean = (w * inside[..., None]).sum(1) / cnt
+        var = (((w - mean[:, None]) ** 2) * inside[..., None]).sum(1) / cnt
+        return at_rows, (at_rows - mean) / (np.sqrt(var) + 1e-6)
 
     def _trajectory_values(self, enhanced: np.ndarray, valid: np.ndarray) -> np.ndarray:
         """Mean enhanced difference of each trajectory, best over allowed trailing lengths."""
