@@ -38,6 +38,11 @@ class InputError(SeqlpdError, ValueError):
     """An array handed to a component has the wrong shape, dtype or non-finite values."""
 
 
+class ComponentError(SeqlpdError, RuntimeError):
+    """A component (built-in or plugin) raised while working on valid input; the message
+    names it, and the component's own exception is chained as the cause."""
+
+
 class RegistryError(SeqlpdError, LookupError):
     """A component name is unknown, registered twice, or its plugin is broken."""
 

@@ -173,6 +173,32 @@ def test_a_plugin_returning_nan_through_the_detector_leaves_the_map(work: Path) 
     assert detector_state(det) == state and len(det) == 0 and len(good) == 1
 
 
+class _Crashing(Histogram):
+    """A plugin descriptor whose backend raises (a bug, not bad input)."""
+
+    name: ClassVar[str] = "fake_crashing"
+    error: ClassVar[Exception] = RuntimeError("backend crashed")
+
+    def _describe(self, clouds: list[np.ndarray]) -> np.ndarray:
+        raise self.error
+
+
+@pytest.mark.parametrize("error", [RuntimeError("backend crashed"), IndexError("index 9"),
+                                   ZeroDivisionError("division by zero")],
+                         ids=lambda e: type(e).__name__)
+def test_a_plugin_descriptor_that_raises_is_a_component_error_naming_it(
+        work: Path, error: Exception) -> None:
+    from seqlpd.errors import ComponentError
+    from seqlpd.plugins.registry import build
+
+    cls = type("Crashing", (_Crashing,), {"error": error})
+    det = LoopDetector(cls(bins=8), build("matcher", "single_frame"))
+    state = detector_state(det)
+    expect_error(work, ComponentError, ("descriptor 'fake_crashing'", type(error).__name__,
+                                        str(error)), lambda: det.add(_points(), timestamp=1.0))
+    assert detector_state(det) == state
+
+
 def _with(value: float, at: int = 0) -> np.ndarray:
     d = np.linspace(0.1, 1.0, DIM).astype(np.float32)
     d[at] = value

@@ -9,7 +9,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from seqlpd.core.component import Component, P
-from seqlpd.errors import InputError
+from seqlpd.errors import ComponentError, InputError, SeqlpdError
 
 #: The invariances a descriptor may claim; the conformance kit checks each claim.
 KNOWN_INVARIANCES = ("yaw", "point_order", "translation")
@@ -52,7 +52,13 @@ class DescriptorExtractor(Component[P]):
     def describe(self, clouds: Sequence[np.ndarray] | np.ndarray) -> np.ndarray:
         """Describe a batch of clouds: a ``(B, N, C)`` array or a list of ``(N_i, C)`` arrays."""
         batch = check_clouds(clouds, min_points=self.min_points, who=self.name)
-        out = np.asarray(self._describe(batch), dtype=np.float32)
+        try:
+            out = np.asarray(self._describe(batch), dtype=np.float32)
+        except SeqlpdError:
+            raise
+        except Exception as exc:  # a plugin's bug gets the component's name, not a bare trace
+            raise ComponentError(f"descriptor '{self.name}' failed on a batch of {len(batch)} "
+                                 f"clouds: {type(exc).__name__}: {exc}") from exc
         if out.shape != (len(batch), self.dim):
             raise InputError(f"descriptor '{self.name}' returned shape {out.shape}, "
                              f"expected ({len(batch)}, {self.dim})")
