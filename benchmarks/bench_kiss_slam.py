@@ -62,8 +62,9 @@ def right_closures(out: Any, truth: np.ndarray) -> int:
     return n
 
 
-def kiss_slam_row(spec: str, python: str) -> dict[str, Any]:
-    """KISS-SLAM on one drive: ATE, closures (found, right), time per scan."""
+def kiss_slam_row(spec: str, python: str, raw: Path) -> dict[str, Any]:
+    """KISS-SLAM on one drive: ATE, closures (found, right), time per scan; its own output
+    (poses, closures with their constraints, times) is kept at ``raw``."""
     from seqlpd.eval.trajectory import ate_rmse
     from seqlpd.plugins.registry import build
 
@@ -74,11 +75,15 @@ def kiss_slam_row(spec: str, python: str) -> dict[str, Any]:
         scans.mkdir()
         truth = write_scans(dataset, scans)
         t0 = time.perf_counter()
-        with open(Path(tmp) / "kiss_slam.log", "w") as log:  # its optimiser is verbose
-            subprocess.run([python, str(DRIVER), str(scans), str(Path(tmp) / "out.npz")],
-                           check=True, stdout=log)
+        log = Path(tmp) / "kiss_slam.log"
+        with open(log, "w") as f:  # its optimiser prints every iteration
+            done = subprocess.run([python, str(DRIVER), str(scans), str(raw)], stdout=f,
+                                  stderr=subprocess.STDOUT, check=False)
         wall = time.perf_counter() - t0
-        out = dict(np.load(Path(tmp) / "out.npz"))
+        if done.returncode:
+            raise RuntimeError(f"{spec}: KISS-SLAM failed ({done.returncode}):\n"
+                               + "\n".join(log.read_text().splitlines()[-20:]))
+        out = dict(np.load(raw))
     poses = out["poses"]
     if poses.shape != truth.shape:
         raise RuntimeError(f"{spec}: KISS-SLAM gave {poses.shape[0]} poses for "
@@ -112,7 +117,8 @@ def main(argv: list[str] | None = None) -> None:
     if args.setup_only:
         return
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
-    rows = [{"drive": d, "kiss_slam": kiss_slam_row(d, args.kiss_python),
+    rows = [{"drive": d, "kiss_slam": kiss_slam_row(
+                d, args.kiss_python, out.with_name(f"{out.stem}_{d.replace(':', '_')}.npz")),
              "seqlpd_slam": seqlpd_slam_row(d, args.config)} for d in drives]
     out.write_text(json.dumps(rows, indent=2) + "\n")
 
