@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> None:
     from tests.synthetic import place_descriptors, route_with_loops
 
     logging.disable(logging.WARNING)
-    xy = route_with_loops(n_lap=args.frames // 3, spacing=1.0)
+    xy = route_with_loops(n_lap=-(-args.frames // 3), spacing=1.0)[:args.frames]
     _, cfg = load_config(args.config)
     if cfg["descriptor"]["type"] == "m2dp":
         cfg["descriptor"] = {"type": "m2dp", "params": {"p": 4, "q": 16, "t": 16, "l": 8}}
@@ -79,7 +79,9 @@ def main(argv: list[str] | None = None) -> None:
     if limits is not None:
         limits.unregister()
     seg = args.segment or len(ms) // 6
-    starts = range(0, len(ms) - seg + 1, seg)
+    starts = list(range(0, len(ms) - seg + 1, seg))
+    if starts[-1] + seg < len(ms):  # the last segment ends with the last add
+        starts.append(len(ms) - seg)
     rows = [{"adds": [a, a + seg], "median_ms": float(np.median(ms[a:a + seg])),
              "p99_ms": float(np.percentile(ms[a:a + seg], 99)),
              "max_ms": float(ms[a:a + seg].max()), "rss_mb_end": float(rss[a + seg - 1]),
@@ -88,7 +90,7 @@ def main(argv: list[str] | None = None) -> None:
             for a in starts]
     # what the map holds per frame: the descriptor, frame id, timestamp, metres, 4x4 pose
     stored_kb = (dim * 4 + 3 * 8 + 16 * 8) / 1024
-    growth_kb = (rss[rows[-1]["adds"][1] - 1] - rss[seg - 1]) * 1024 / max(len(rows) - 1, 1)
+    growth_kb = (rss[-1] - rss[seg - 1]) * 1024 * seg / max(len(ms) - seg, 1)
     ratio = rows[-1]["median_ms"] / rows[0]["median_ms"]
     cpu_ratio = rows[-1]["cpu_median_ms"] / rows[0]["cpu_median_ms"]
     print(f"{args.config}, {len(ms)} adds of {dim}-d descriptors, {os.cpu_count()} CPUs, BLAS "
