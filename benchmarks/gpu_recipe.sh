@@ -55,7 +55,8 @@ recipe, out, seconds, device = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys
 cfg = yaml.safe_load(open(recipe))
 cfg.update(out=f"{out}/run", time_limit_s=seconds, device=device)
 if device == "cpu":  # the smoke run: the same steps on a sliver of the data
-    cfg["data"].update(train_seeds=cfg["data"]["train_seeds"][:1], frames=60)
+    cfg["data"].update(train_seeds=cfg["data"]["train_seeds"][:1],
+                       val_seeds=cfg["data"]["val_seeds"][:1])
     cfg.update(epochs=1, steps_per_epoch=2)
 yaml.safe_dump(cfg, open(f"{out}/recipe.yaml", "w"), sort_keys=False)
 PY
