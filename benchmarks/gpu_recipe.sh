@@ -8,8 +8,8 @@
 # carry=[".whl"], timeout_s=600). The recipe is seqlpd/configs/train/<ARCH>.yaml (the
 # paper's: 4096 points, 2 positives + 18 negatives, lr 5e-5) with a wall-time limit.
 # What comes back under $OUT: metrics.json (per epoch), table1.json (benchmarks/table1.py on
-# the held-out worlds 300-302, trained against untrained), the best checkpoint in 15 MB
-# parts (the device returns files of at most 16 MiB) and its sha256. Join them here with
+# the held-out worlds 300-302, trained against untrained), the best checkpoint with fp16
+# weights in 15 MB parts (the device returns files of at most 16 MiB) and its sha256. Join them here with
 #     bash benchmarks/gpu_recipe.sh --join /work/.device/<...>/files best.pt
 # and ship them only through the export gate (python -m seqlpd.training.export).
 #
@@ -76,6 +76,15 @@ cp "$OUT/run/metrics.json" "$OUT/metrics.json"
 # shellcheck disable=SC2086
 python3 benchmarks/table1.py --seeds $SEEDS --"${ARCH//_/-}" "$OUT/run/best.pt" \
     --json "$OUT/table1.json"
+# fp16 weights (half the size: the device returns at most 8 files and 64 MiB in all)
+python3 - "$OUT/run/best.pt" <<'PY'
+import sys
+import torch
+ck = torch.load(sys.argv[1], map_location="cpu", weights_only=False)
+ck["state_dict"] = {k: v.half() if v.is_floating_point() else v
+                    for k, v in ck["state_dict"].items()}
+torch.save(ck, sys.argv[1])
+PY
 split -b 15M -d "$OUT/run/best.pt" "$OUT/best.pt.part-"
 (cd "$OUT/run" && sha256sum best.pt) > "$OUT/best.pt.sha256"
 rm -rf "$OUT/run"
