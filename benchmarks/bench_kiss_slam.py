@@ -33,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import _common
-from bench_slam import drive_block, seqlpd_slam_row
+from bench_slam import drive_block, parse_drive_args, seqlpd_slam_row
 
 DRIVER = Path(__file__).resolve().parent / "_kiss_slam_driver.py"
 RIGHT_M, RIGHT_DEG = 1.0, 2.0
@@ -102,15 +102,8 @@ def kiss_slam_row(spec: str, python: str, raw: Path) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> None:
     """Both systems on each drive; print and write one row per drive."""
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    ap.add_argument("--drive", action="append", default=None, help="NAME:SEED[:STRIDE[:SENSOR]]")
-    ap.add_argument("--config", default="demo.yaml")
     ap.add_argument("--kiss-python", required=True, help="the KISS-SLAM environment's python")
-    ap.add_argument("--json", type=Path, default=None)
-    _common.add_setup_only(ap)
-    args = ap.parse_args(argv)
-    drives = args.drive or ["demo:701"]
-    for d in drives:
-        drive_block(d)
+    args, drives = parse_drive_args(ap, argv)
     if not Path(args.kiss_python).is_file():
         raise SystemExit(f"--kiss-python {args.kiss_python}: no such interpreter")
     out = _common.prepare_output(args.json or _common.RESULTS / "kiss_slam.json")

@@ -35,6 +35,21 @@ def drive_block(spec: str) -> dict[str, Any]:
     return block
 
 
+def parse_drive_args(ap: argparse.ArgumentParser, argv: list[str] | None
+                     ) -> tuple[argparse.Namespace, list[str]]:
+    """Add ``--drive``, ``--config``, ``--json`` and ``--setup-only``, parse ``argv``, and
+    check every drive spec before any work; returns the arguments and the drives."""
+    ap.add_argument("--drive", action="append", default=None, help="NAME:SEED[:STRIDE[:SENSOR]]")
+    ap.add_argument("--config", default="demo.yaml")
+    ap.add_argument("--json", type=Path, default=None)
+    _common.add_setup_only(ap)
+    args = ap.parse_args(argv)
+    drives = args.drive or ["demo:701"]
+    for d in drives:
+        drive_block(d)
+    return args, drives
+
+
 def seqlpd_slam_row(spec: str, config: str) -> dict[str, Any]:
     """``seqlpd slam``'s loop on one drive: ATEs, closures, time per scan (printed too)."""
     from seqlpd.config.loader import load_config
@@ -63,15 +78,8 @@ def seqlpd_slam_row(spec: str, config: str) -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> None:
     """Run ``seqlpd slam``'s loop on each drive; print and write one row per drive."""
-    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    ap.add_argument("--drive", action="append", default=None, help="NAME:SEED[:STRIDE[:SENSOR]]")
-    ap.add_argument("--config", default="demo.yaml")
-    ap.add_argument("--json", type=Path, default=None)
-    _common.add_setup_only(ap)
-    args = ap.parse_args(argv)
-    drives = args.drive or ["demo:701"]
-    for d in drives:
-        drive_block(d)
+    args, drives = parse_drive_args(argparse.ArgumentParser(
+        description=(__doc__ or "").splitlines()[0]), argv)
     out = _common.prepare_output(args.json or _common.RESULTS / "slam.json")
     if args.setup_only:
         return

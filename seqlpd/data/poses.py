@@ -62,12 +62,10 @@ def read_kitti_poses(path: str | os.PathLike[str]) -> np.ndarray:
 def _check_rigid_rows(arr: np.ndarray, linenos: list[int], p: Path) -> None:
     """Refuse a pose whose rotation is not orthonormal with determinant +1 (a scaled, sheared
     or mirrored matrix is not a pose), naming its line."""
-    from seqlpd.export.common import RIGID_TOL
+    from seqlpd.export.common import rotation_checks
 
-    r = arr[:, :, :3]
-    ortho = np.abs(np.einsum("nji,njk->nik", r, r) - np.eye(3)).max(axis=(1, 2))
-    det = np.linalg.det(r)
-    bad = np.flatnonzero((ortho > RIGID_TOL) | (np.abs(det - 1.0) > RIGID_TOL))
+    ortho, det, ok = rotation_checks(arr[:, :, :3])
+    bad = np.flatnonzero(~ok)
     if bad.size:
         i = int(bad[0])
         raise DataError(f"{p}: line {linenos[i]} (pose {i + 1}) is not rigid (max |R^T R - I| "

@@ -43,14 +43,20 @@ def check_pose(pose: np.ndarray, *, what: str) -> np.ndarray:
     return t
 
 
+def rotation_checks(r: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For ``(N, 3, 3)`` matrices: max ``|R^T R - I|``, ``det R``, and whether each is a
+    rotation (orthonormal with determinant +1, within :data:`RIGID_TOL`)."""
+    ortho = np.abs(np.einsum("nji,njk->nik", r, r) - np.eye(3)).max(axis=(1, 2))
+    det = np.linalg.det(r)
+    return ortho, det, (ortho <= RIGID_TOL) & (np.abs(det - 1.0) <= RIGID_TOL)
+
+
 def _check_rigid(p: np.ndarray, what: str) -> None:
     """Refuse poses whose rotation is not orthonormal with determinant +1, or whose bottom
     row is not ``0 0 0 1`` (a scaled or sheared matrix is not a pose)."""
-    r = p[:, :3, :3]
-    ortho = np.abs(np.einsum("nji,njk->nik", r, r) - np.eye(3)).max(axis=(1, 2))
-    det = np.linalg.det(r)
+    ortho, det, rotation_ok = rotation_checks(p[:, :3, :3])
     bottom = np.abs(p[:, 3] - [0.0, 0.0, 0.0, 1.0]).max(axis=1)
-    bad = np.flatnonzero((ortho > RIGID_TOL) | (np.abs(det - 1.0) > RIGID_TOL) | (bottom > 1e-9))
+    bad = np.flatnonzero(~rotation_ok | (bottom > 1e-9))
     if bad.size:
         i = int(bad[0])
         where = f"pose {i}" if len(p) > 1 else "pose"
