@@ -15,12 +15,16 @@ def slam_cmd(
     frames: int | None = typer.Option(None, "--frames", help="only the first N scans"),
     max_range: float = typer.Option(100.0, "--max-range", help="odometry: farthest point used, "
                                     "metres"),
+    odometry_process: bool = typer.Option(
+        True, "--odometry-process/--inline-odometry", help="register scans in a child "
+        "process beside the detector, or in this one (same poses either way)"),
 ) -> None:
     """KISS-ICP odometry, seqlpd's verified closures and a GTSAM pose graph; writes the
     corrected and the odometry trajectories under OUT/<name>_slam/<timestamp>/."""
     from seqlpd.slam.run import run_slam
 
-    folder, m = run_slam(config, data, out, frames=frames, max_range=max_range)
+    folder, m = run_slam(config, data, out, frames=frames, max_range=max_range,
+                          odometry_process=odometry_process)
     ate = ""
     if "ate_corrected_m" in m:
         ate = (f"; ATE odometry {m['ate_odometry_m']:.2f} m, corrected "

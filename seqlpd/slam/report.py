@@ -22,9 +22,13 @@ RIGHT_ROTATION_DEG = 2.0
 def slam_metrics(dataset: Any, graph: PoseGraph, closures: list[OnlineClosure],
                  ms: dict[str, np.ndarray], wall_s: float,
                  evaluation: EvaluationConfig) -> dict[str, Any]:
-    """Counts, per-stage time per scan and, with ground truth, ATE and right closures."""
+    """Counts, per-stage time per scan and, with ground truth, ATE and right closures.
+
+    ``total`` adds up the loop's stages; ``odometry_compute`` (the registration itself,
+    which may have run beside them in another process) is reported but not added.
+    """
     verified = [c for c in closures if c.relative_pose is not None]
-    total = sum(ms.values())
+    total = sum(v for k, v in ms.items() if k != "odometry_compute")
     out: dict[str, Any] = {
         "n_frames": len(graph), "n_closures": len(verified),
         "n_loop_edges_kept": int((graph.loop_weights > 0.5).sum()) if len(graph.loop_weights)

@@ -22,7 +22,7 @@ from seqlpd.errors import ConfigError
 from seqlpd.online.detector import LoopDetector
 from seqlpd.online.params import OnlineClosure
 from seqlpd.run_folder import RunFolder, check_results_root
-from seqlpd.slam.odometry import KissOdometry
+from seqlpd.slam.odometry import Odometry, make_odometry
 from seqlpd.slam.pose_graph import PoseGraph
 
 logger = logging.getLogger(__name__)
@@ -33,24 +33,40 @@ logger = logging.getLogger(__name__)
 OPTIMIZE_EVERY = 50
 
 
-def feed(dataset: Any, odometry: KissOdometry, det: LoopDetector, graph: PoseGraph,
+def feed(dataset: Any, odometry: Odometry, det: LoopDetector, graph: PoseGraph,
          *, progress: bool) -> tuple[list[OnlineClosure], dict[str, np.ndarray]]:
-    """Every scan through odometry, detector and graph; closures and per-stage ms/scan."""
+    """Every scan through odometry, detector and graph; closures and per-stage ms/scan.
+
+    The next scan is read and submitted to the odometry before this one goes to the
+    detector, so an :class:`~seqlpd.slam.odometry.OdometryProcess` registers it meanwhile.
+    The stages ``load`` (reading and submitting the next scan), ``odometry`` (waiting for
+    this scan's pose), ``detector`` and ``graph`` add up to the loop's time per scan;
+    ``odometry_compute`` is the registration itself, wherever it ran.
+    """
     from rich.progress import Progress
 
     n = len(dataset)
-    ms = {k: np.zeros(n) for k in ("odometry", "detector", "graph")}
+    ms = {k: np.zeros(n) for k in ("load", "odometry", "detector", "graph")}
+    compute = np.zeros(n)
     closures: list[OnlineClosure] = []
     pending, last = 0, -OPTIMIZE_EVERY
+    frame = dataset[0] if n else None
+    if frame is not None:
+        odometry.submit(frame.points)
     with Progress(disable=not progress, transient=True) as bar:
         task = bar.add_task("slam", total=n)
         for i in range(n):
-            frame = dataset[i]
             t0 = time.perf_counter()
-            pose = odometry.register(frame.points)
+            pose = odometry.pose()
+            compute[i] = odometry.last_ms
             t1 = time.perf_counter()
-            found = det.add(frame.points, timestamp=frame.timestamp, pose=pose)
+            following = dataset[i + 1] if i + 1 < n else None
+            if following is not None:
+                odometry.submit(following.points)
             t2 = time.perf_counter()
+            assert frame is not None
+            found = det.add(frame.points, timestamp=frame.timestamp, pose=pose)
+            t3 = time.perf_counter()
             graph.add_pose(pose)
             for c in found:
                 if c.relative_pose is not None:
@@ -59,20 +75,26 @@ def feed(dataset: Any, odometry: KissOdometry, det: LoopDetector, graph: PoseGra
             if pending and i - last >= OPTIMIZE_EVERY:
                 graph.optimize()
                 pending, last = 0, i
-            t3 = time.perf_counter()
+            t4 = time.perf_counter()
             closures += found
-            for k, (a, b) in {"odometry": (t0, t1), "detector": (t1, t2),
-                              "graph": (t2, t3)}.items():
+            for k, (a, b) in {"odometry": (t0, t1), "load": (t1, t2), "detector": (t2, t3),
+                              "graph": (t3, t4)}.items():
                 ms[k][i] = (b - a) * 1000.0
             bar.update(task, advance=1, description=f"slam: {len(closures)} closures, "
                        f"correction {graph.correction:.2f} m")
+            frame = following
     graph.optimize()
-    return closures, ms
+    return closures, {**ms, "odometry_compute": compute}
 
 
 def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
-             frames: int | None = None, max_range: float = 100.0) -> tuple[Path, dict[str, Any]]:
-    """Run the SLAM loop over a dataset; write trajectories, closures, graph and metrics."""
+             frames: int | None = None, max_range: float = 100.0,
+             odometry_process: bool = True) -> tuple[Path, dict[str, Any]]:
+    """Run the SLAM loop over a dataset; write trajectories, closures, graph and metrics.
+
+    ``odometry_process`` runs KISS-ICP in a child process beside the detector (the poses
+    are the same either way).
+    """
     from seqlpd.config.loader import load_config
     from seqlpd.slam.report import slam_metrics, write_outputs
 
@@ -83,9 +105,9 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
     dataset: Any = assembly.open_dataset(data)
     if frames is not None:
         dataset = _first(dataset, frames)
-    odometry = KissOdometry(max_range=max_range)
     det = LoopDetector.from_assembly(assembly)
     graph = PoseGraph()
+    odometry = make_odometry(process=odometry_process, max_range=max_range)
     folder = RunFolder(out, cfg.name + "_slam")
     try:
         t0 = time.perf_counter()
@@ -98,6 +120,8 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
     except BaseException:
         folder.abandon()
         raise
+    finally:
+        odometry.close()
 
 
 class _First:

@@ -1,0 +1,84 @@
+"""``seqlpd slam``'s odometry: KISS-ICP in a child process gives exactly the poses it gives
+in this one, hands back poses in the order the scans went in, and raises the child's errors
+here."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from seqlpd.errors import InputError, SeqlpdError
+
+pytest.importorskip("kiss_icp", reason="seqlpd slam needs KISS-ICP: pip install 'seqlpd[slam]'")
+
+from seqlpd.slam.odometry import InlineOdometry, OdometryProcess, make_odometry
+
+
+def _scans(n: int = 12) -> list[np.ndarray]:
+    """A corridor of random walls and ground, seen from a sensor moving 1 m per scan."""
+    rng = np.random.default_rng(3)
+    world = np.r_[np.c_[rng.uniform(-60, 60, 4000), rng.choice([-8.0, 8.0], 4000),
+                        rng.uniform(0, 4, 4000)],
+                  np.c_[rng.uniform(-60, 60, (3000, 2)), np.zeros(3000)],
+                  np.c_[rng.uniform(-60, 60, 600), rng.uniform(-8, 8, 600),
+                        rng.uniform(0, 2, 600)]]
+    return [np.c_[world - [i * 1.0, 0, 1.8], np.zeros(len(world))].astype(np.float32)
+            for i in range(n)]
+
+
+def _poses(odometry: InlineOdometry | OdometryProcess, scans: list[np.ndarray]) -> np.ndarray:
+    out = []
+    odometry.submit(scans[0])
+    for i in range(len(scans)):
+        pose = odometry.pose()  # the caller's loop: pose of i, then submit i + 1
+        if i + 1 < len(scans):
+            odometry.submit(scans[i + 1])
+        out.append(pose)
+    odometry.close()
+    return np.stack(out)
+
+
+def test_the_child_process_gives_the_inline_poses_exactly() -> None:
+    scans = _scans()
+    inline = _poses(make_odometry(process=False), scans)
+    child = _poses(make_odometry(process=True), scans)
+    np.testing.assert_array_equal(child, inline)
+    # the sensor moves along +x by about 1 m per scan
+    assert abs(inline[-1][0, 3] - (len(scans) - 1)) < 0.5, inline[-1]
+
+
+def test_poses_come_back_in_submission_order() -> None:
+    scans = _scans(6)
+    odometry = OdometryProcess()
+    for s in scans:  # all queued before any is asked for
+        odometry.submit(s)
+    queued = np.stack([odometry.pose() for _ in scans])
+    odometry.close()
+    np.testing.assert_array_equal(queued, _poses(InlineOdometry(), scans))
+
+
+def test_a_scan_without_xyz_is_refused_before_it_reaches_the_child() -> None:
+    odometry = OdometryProcess()
+    try:
+        with pytest.raises(InputError, match=r"\(N, >=3\) points, got shape \(10, 2\)"):
+            odometry.submit(np.zeros((10, 2), np.float32))
+        with pytest.raises(SeqlpdError, match="no scan submitted"):
+            odometry.pose()
+        odometry.submit(_scans(1)[0])  # the child is still in step
+        assert odometry.pose().shape == (4, 4)
+    finally:
+        odometry.close()
+
+
+def test_a_failing_child_is_raised_here_with_its_traceback() -> None:
+    odometry = OdometryProcess()
+    try:
+        stdin = odometry._proc.stdin
+        assert stdin is not None
+        stdin.write(b"\x05\x00")  # half a header, then the end of input
+        stdin.close()
+        odometry._pending = 1
+        with pytest.raises(SeqlpdError, match=r"(?s)exit status 1.*bytes short"):
+            odometry.pose()
+    finally:
+        odometry.close()
