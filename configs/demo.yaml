@@ -5,14 +5,19 @@
 # around each query's 50 nearest entries by ring key (yaw-invariant, so reverse revisits are
 # candidates too). Recent frames are excluded by 50 frames, the evaluation's gap. Settings
 # chosen on drives along KITTI 05 (seed 11) and 08 (seed 21); figures on other seeds:
-# docs/matching.md.
+# docs/matching.md. Each query's Scan Context is also compared from 2 m to either side
+# (lateral_offsets), for a road driven back in the other lane. A best match scoring below
+# -0.44 (a mean distance above 0.44) never reaches a verifier: on those tuning drives, at 1 m
+# and 3 m per frame, that skips 63-85% of the queries and keeps at least 98% of the right
+# best matches (docs/slam.md).
 name: demo_seqlpd_scancontext
 dataset:
   type: sim
   params: {route: demo, seed: 7}
 descriptor:
   type: scancontext
-  params: {num_rings: 20, num_sectors: 60, max_range: 80.0, sensor_height: 2.0}
+  params: {num_rings: 20, num_sectors: 60, max_range: 80.0, sensor_height: 2.0,
+           lateral_offsets: [-2.0, 2.0]}
 clusterer: null
 matcher:
   type: seqslam
@@ -22,6 +27,8 @@ search:
   mode: nearest
   top_k: 50
   spread: 2
+online:
+  threshold: -0.44
 evaluation:
   radius: 4.0
   min_gap_frames: 50

@@ -188,7 +188,15 @@ def from_blocks(blocks: dict[str, Any], online: dict[str, Any],
 
 
 def share_distance(descriptor: DescriptorExtractor[Any], matcher: Matcher[Any]) -> None:
-    """A descriptor with its own distance hands it to the matcher, which then ranks by it."""
+    """A descriptor with its own distance hands it to the matcher, which then ranks by it;
+    a matcher that takes one descriptor size refuses any other here, before any data."""
+    need = matcher.expected_dim
+    if need is not None and need != descriptor.dim:
+        raise ConfigError(f"matcher '{matcher.name}' takes {need}-d descriptors, but "
+                          f"descriptor '{descriptor.name}' with these parameters gives "
+                          f"{descriptor.dim}-d ones; use a matcher that takes any size "
+                          f"(single_frame, seqslam) or change descriptor.params",
+                          key="matcher.type")
     matcher.distance_fn = descriptor.distance if descriptor.has_own_distance else None
 
 

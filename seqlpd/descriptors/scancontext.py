@@ -5,6 +5,15 @@ The ground plane around the sensor is split into ``num_rings`` rings of equal wi
 its points (``z + sensor_height``, so that the ground is near zero); a cell without points is 0.
 The matrix is returned flattened ring-major, so ``desc.reshape(num_rings, num_sectors)`` gives
 rows = rings (near to far) and columns = sectors (counter-clockwise from the +x axis).
+
+**Lateral variants.** A road driven the other way is usually driven in the other lane, a few
+metres to the side, and the polar grid is sensitive to that shift (Scan Context++, Kim et al.,
+T-RO 2021, augments the query for the same reason). With ``lateral_offsets``, each descriptor
+also holds the matrices of the scan seen from those sideways offsets (along the sensor's y
+axis), after the plain one; the distance compares every variant of the query with the plain
+matrix of the map entry and keeps the smallest. On the tuning drives along KITTI 05 (seed 11)
+and 08 (seed 21), offsets of +-2 m raised single-frame max F1 from 0.968 to 0.986 and from
+0.848 to 0.933 (every third frame; docs/matching.md has the figures on unseen drives).
 """
 
 from __future__ import annotations
@@ -13,7 +22,7 @@ import logging
 from typing import ClassVar
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from seqlpd.core.component import Params
 from seqlpd.core.descriptor import DescriptorExtractor
@@ -28,6 +37,20 @@ class ScanContextParams(Params):
     num_sectors: int = Field(60, ge=2, le=3600, description="azimuth sectors (columns)")
     max_range: float = Field(80.0, gt=0, description="outer radius of the last ring, metres")
     sensor_height: float = Field(2.0, description="added to z so the ground is near 0, metres")
+    lateral_offsets: tuple[float, ...] = Field(
+        (), max_length=8, description="sideways offsets (m, along the sensor's y axis) of "
+        "extra matrices compared with the query; () = the plain Scan Context")
+
+    @field_validator("lateral_offsets")
+    @classmethod
+    def _offsets(cls, v: tuple[float, ...]) -> tuple[float, ...]:
+        for o in v:
+            if not np.isfinite(o) or o == 0:
+                raise ValueError(f"each lateral offset must be a finite, non-zero number of "
+                                 f"metres (0 is the plain matrix, always kept), got {o}")
+        if len(set(v)) != len(v):
+            raise ValueError(f"lateral offsets must differ, got {list(v)}")
+        return v
 
 
 def scan_context_matrices(clouds: list[np.ndarray], num_rings: int, num_sectors: int,
@@ -69,46 +92,68 @@ class ScanContext(DescriptorExtractor[ScanContextParams]):
     summary: ClassVar[str] = "Scan Context max-height polar grid (Kim & Kim, IROS 2018)"
 
     @property
+    def variants(self) -> int:
+        """Matrices per descriptor: the plain one and one per lateral offset."""
+        return 1 + len(self.params.lateral_offsets)
+
+    @property
     def dim(self) -> int:
-        """``num_rings * num_sectors`` (1200 with the defaults)."""
-        return self.params.num_rings * self.params.num_sectors
+        """``num_rings * num_sectors`` (1200 with the defaults) per matrix."""
+        return self.params.num_rings * self.params.num_sectors * self.variants
 
     @property
     def shape(self) -> tuple[int, int]:
-        """``(num_rings, num_sectors)``: how to reshape one descriptor."""
+        """``(num_rings, num_sectors)``: how to reshape one matrix of a descriptor."""
         return self.params.num_rings, self.params.num_sectors
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Scan Context's own distance, ``(M, R*S) x (L, R*S) -> (M, L)``: 1 minus the mean
+        """Scan Context's own distance, ``(M, dim) x (L, dim) -> (M, L)``: 1 minus the mean
         column cosine similarity at the best circular column shift, so sequence matchers
-        (SeqSLAM) and the single-frame matcher rank by it instead of L2."""
+        (SeqSLAM) and the single-frame matcher rank by it instead of L2. With lateral
+        variants, the smallest over the variants of each ``b`` (the queries) against the
+        plain matrix of each ``a`` (the map entries)."""
         from seqlpd.matching.scancontext import _unit_columns, shift_distances
 
         r, s = self.shape
-        units, valid = _unit_columns(np.asarray(a, dtype=np.float32).reshape(-1, r, s))
-        cols = [shift_distances(q.reshape(r, s), units, valid)[0]
-                for q in np.asarray(b, dtype=np.float32)]
+        plain = np.asarray(a, dtype=np.float32).reshape(len(a), self.variants, r, s)[:, 0]
+        units, valid = _unit_columns(plain)
+        queries = np.asarray(b, dtype=np.float32).reshape(len(b), self.variants, r, s)
+        cols = [shift_distances(q, units, valid)[0] for q in queries]
         return np.stack(cols, axis=1) if cols else np.zeros((len(units), 0))
 
     def key(self, descriptors: np.ndarray) -> np.ndarray:
-        """Ring keys (the mean of each ring): invariant to the sensor's yaw, 20 floats, so the
-        coarse step finds a revisit driven in either direction before the column-shift
-        distance ranks it."""
-        return ring_keys(descriptors, self.params.num_rings)
+        """Ring keys (the mean of each ring of the plain matrix): invariant to the sensor's
+        yaw, 20 floats, so the coarse step finds a revisit driven in either direction before
+        the column-shift distance ranks it."""
+        return ring_keys(self.plain(descriptors), self.params.num_rings)
+
+    def plain(self, descriptors: np.ndarray) -> np.ndarray:
+        """``(N, num_rings * num_sectors)``: the plain matrices, without lateral variants."""
+        d = np.asarray(descriptors, dtype=np.float32)
+        return d.reshape(len(d), self.variants, -1)[:, 0]
 
     def relative_yaw(self, query: np.ndarray, match: np.ndarray) -> float | None:
         """The yaw (radians) mapping the query scan into the match scan's frame, from the best
-        column shift between the two matrices (a verifier's starting yaw)."""
+        column shift between the two plain matrices (a verifier's starting yaw)."""
         from seqlpd.matching.scancontext import scan_context_distance
 
-        _, yaw_deg = scan_context_distance(query, match, self.params.num_rings)
+        q, m = self.plain(np.atleast_2d(query))[0], self.plain(np.atleast_2d(match))[0]
+        _, yaw_deg = scan_context_distance(q, m, self.params.num_rings)
         return float(-np.radians(yaw_deg))
 
     def _describe(self, clouds: list[np.ndarray]) -> np.ndarray:
         p = self.params
-        mats = scan_context_matrices(clouds, p.num_rings, p.num_sectors, p.max_range,
-                                     p.sensor_height)
-        return mats.reshape(len(clouds), -1)
+        views = [clouds] + [[_shifted(c, o) for c in clouds] for o in p.lateral_offsets]
+        mats = [scan_context_matrices(v, p.num_rings, p.num_sectors, p.max_range,
+                                      p.sensor_height).reshape(len(clouds), -1) for v in views]
+        return np.concatenate(mats, axis=1)
+
+
+def _shifted(cloud: np.ndarray, offset: float) -> np.ndarray:
+    """The cloud's xyz as seen from ``offset`` metres along the sensor's y axis."""
+    xyz = np.array(cloud[:, :3], dtype=np.float32)
+    xyz[:, 1] -= np.float32(offset)
+    return xyz
 
 
 def ring_keys(descriptors: np.ndarray, num_rings: int) -> np.ndarray:

@@ -49,21 +49,26 @@ def shift_distances(query: np.ndarray, db_units: np.ndarray,
     ``db_units``/``db_valid`` come from :func:`_unit_columns` of the ``(K, R, S)`` database.
     Shift ``s`` means the database matrix rolled by ``s`` columns matches the query, i.e. the
     query scan is the database scan turned by ``+s`` sectors counter-clockwise. A pair with no
-    column non-empty in both gets distance 1 (no evidence of similarity).
+    column non-empty in both gets distance 1 (no evidence of similarity). A ``(V, R, S)``
+    query holds variants of one scan (Scan Context's lateral offsets): each entry gets the
+    smallest distance over variants and shifts, all from one matrix product.
     """
-    q_units, q_valid = _unit_columns(query[None].astype(np.float32))
-    n_sec = query.shape[1]
+    variants = np.asarray(query, dtype=np.float32)
+    if variants.ndim == 2:
+        variants = variants[None]
+    q_units, q_valid = _unit_columns(variants)
+    v, r, n_sec = variants.shape
     shifts = np.arange(n_sec)
     # roll(q, -s)[:, j] = q[:, (j + s) % S], for every s at once
     cols = (shifts[:, None] + shifts[None, :]) % n_sec
-    q_rolled = q_units[0][:, cols].transpose(1, 0, 2)          # (S_shift, R, S)
-    m_rolled = q_valid[0][cols].astype(np.float32)             # (S_shift, S)
+    q_rolled = q_units[:, :, cols].transpose(0, 2, 1, 3).reshape(v * n_sec, r * n_sec)
+    m_rolled = q_valid[:, cols].reshape(v * n_sec, n_sec).astype(np.float32)
     k = db_units.shape[0]
-    sums = db_units.reshape(k, -1) @ q_rolled.reshape(n_sec, -1).T      # (K, S_shift)
-    counts = db_valid.astype(np.float32) @ m_rolled.T                    # (K, S_shift)
+    sums = db_units.reshape(k, -1) @ q_rolled.T                         # (K, V * S_shift)
+    counts = db_valid.astype(np.float32) @ m_rolled.T                   # (K, V * S_shift)
     sim = np.divide(sums, counts, out=np.zeros_like(sums), where=counts > 0)
     best = np.argmax(sim, axis=1)
-    return 1.0 - sim[np.arange(k), best], best
+    return 1.0 - sim[np.arange(k), best], best % n_sec
 
 
 def shift_to_yaw_deg(shift: np.ndarray | int, num_sectors: int) -> np.ndarray:
