@@ -19,6 +19,7 @@ from typing import IO
 import numpy as np
 
 from seqlpd.errors import InputError
+from seqlpd.slam.kiss import KissOdometry
 
 HEADER = np.dtype("<u8")
 VALUE = np.dtype("<f8")
@@ -51,8 +52,6 @@ def read_exact(stream: IO[bytes], size: int) -> bytes | None:
 
 def serve(settings: dict[str, object], inp: IO[bytes], out: IO[bytes]) -> None:
     """Register every scan read from ``inp`` and write its pose to ``out``."""
-    from seqlpd.slam.odometry import KissOdometry
-
     odometry = KissOdometry(**settings)  # type: ignore[arg-type]
     while (head := read_exact(inp, HEADER.itemsize)) is not None:
         n = int(np.frombuffer(head, HEADER)[0])
