@@ -77,6 +77,10 @@ def test_demo_end_to_end(tmp_path: Path) -> None:
     single = json.loads((tmp_path / "demo_single_frame_scancontext" / "latest" /
                          "metrics.json").read_text())
     assert seq["n_true_loops"] > 100 and seq["n_reverse_loop_queries"] > 50
-    assert seq["max_f1"] > single["max_f1"]
+    # With Scan Context's lateral variants both pipelines reach about 0.99 here, the single
+    # frame slightly ahead (docs/matching.md), so each is held to a floor, reverse revisits too.
+    assert seq["max_f1"] > 0.98 and single["max_f1"] > 0.98, (seq["max_f1"], single["max_f1"])
+    for m in (seq, single):
+        assert m["by_direction"]["reverse"]["max_f1"] > 0.95, m["by_direction"]
     curve = tmp_path / "demo_seqlpd_scancontext" / "latest" / "pr_curve.png"
     assert curve.stat().st_size > 10_000
