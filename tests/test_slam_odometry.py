@@ -57,8 +57,9 @@ def test_poses_come_back_in_submission_order() -> None:
     np.testing.assert_array_equal(queued, _poses(InlineOdometry(), scans))
 
 
-def test_a_scan_without_xyz_is_refused_before_it_reaches_the_child() -> None:
-    odometry = OdometryProcess()
+@pytest.mark.parametrize("process", [True, False])
+def test_a_scan_without_xyz_is_refused_before_it_is_registered(process: bool) -> None:
+    odometry = make_odometry(process=process)
     try:
         with pytest.raises(InputError, match=r"\(N, >=3\) points, got shape \(10, 2\)"):
             odometry.submit(np.zeros((10, 2), np.float32))

@@ -24,7 +24,7 @@ import numpy as np
 
 from seqlpd.errors import SeqlpdError
 from seqlpd.slam.kiss import KissOdometry
-from seqlpd.slam.odometry_worker import VALUE, read_exact, write_scan
+from seqlpd.slam.odometry_worker import VALUE, check_scan, read_exact, write_scan
 
 logger = logging.getLogger(__name__)
 
@@ -55,10 +55,12 @@ class InlineOdometry:
 
     def submit(self, points: np.ndarray) -> None:
         """Queue one scan."""
-        self._queue.append(points)
+        self._queue.append(check_scan(points))
 
     def pose(self) -> np.ndarray:
         """Register the oldest queued scan and return its pose."""
+        if not self._queue:
+            raise SeqlpdError("odometry: pose() asked for with no scan submitted")
         t0 = time.perf_counter()
         pose = self._odometry.register(self._queue.popleft())
         self.last_ms = (time.perf_counter() - t0) * 1000.0

@@ -25,12 +25,17 @@ HEADER = np.dtype("<u8")
 VALUE = np.dtype("<f8")
 
 
-def write_scan(stream: IO[bytes], points: np.ndarray) -> None:
-    """Send one scan's xyz (the first three columns of ``points``)."""
+def check_scan(points: np.ndarray) -> np.ndarray:
+    """``points`` as an array, refused by shape unless it is ``(N, >=3)``."""
     arr = np.asarray(points)
     if arr.ndim != 2 or arr.shape[1] < 3:
         raise InputError(f"odometry: a scan must be (N, >=3) points, got shape {arr.shape}")
-    xyz = np.ascontiguousarray(arr[:, :3], dtype=VALUE)
+    return arr
+
+
+def write_scan(stream: IO[bytes], points: np.ndarray) -> None:
+    """Send one scan's xyz (the first three columns of ``points``)."""
+    xyz = np.ascontiguousarray(check_scan(points)[:, :3], dtype=VALUE)
     stream.write(np.array([len(xyz)], HEADER).tobytes())
     stream.write(xyz.tobytes())
     stream.flush()
