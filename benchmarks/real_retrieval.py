@@ -82,16 +82,6 @@ def load_scans() -> tuple[list[np.ndarray], list[tuple[str, int]]]:
     return clouds, labels
 
 
-def turned(cloud: np.ndarray, degrees: float) -> np.ndarray:
-    """The cloud turned about z (columns past x, y, z, such as reflectance, kept)."""
-    a = np.deg2rad(degrees)
-    c, s = round(float(np.cos(a)), 12), round(float(np.sin(a)), 12)  # 180: exactly -1, 0
-    out = np.array(cloud, copy=True)
-    x, y = cloud[:, 0].astype(np.float64), cloud[:, 1].astype(np.float64)
-    out[:, 0], out[:, 1] = c * x - s * y, s * x + c * y
-    return out
-
-
 def nearest(dist: np.ndarray, *, exclude_self: bool) -> np.ndarray:
     """Index of each query's nearest database entry (query i is database entry i)."""
     d = np.array(dist, dtype=np.float64, copy=True)
@@ -129,6 +119,7 @@ def run_one(label: str, source: Any, clouds: list[np.ndarray], labels: list[tupl
     import torch
 
     from seqlpd.assembly import component_block
+    from seqlpd.testing.synthetic import rotate_yaw
 
     torch.set_num_threads(default_threads)
     row: dict[str, Any] = {"label": label}
@@ -158,7 +149,7 @@ def run_one(label: str, source: Any, clouds: list[np.ndarray], labels: list[tupl
         per_yaw = {}
         for yaw in yaws:
             queries = database if yaw % 360 == 0 else describe_all(
-                [turned(c, yaw) for c in clouds])
+                [rotate_yaw(c, yaw) for c in clouds])
             dist = descriptor.distance(queries, database)
             entry = {}
             for key, exclude in (("self_in", False), ("self_out", True)):

@@ -9,7 +9,7 @@
 # (lateral_offsets), for a road driven back in the other lane. A best match scoring below
 # -0.44 (a mean distance above 0.44) never reaches a verifier: on those tuning drives, at 1 m
 # and 3 m per frame, that skips 63-85% of the queries and keeps at least 98% of the right
-# best matches (docs/slam.md).
+# best matches (benchmarks/verification_gate.py, docs/slam.md).
 name: demo_seqlpd_scancontext
 dataset:
   type: sim

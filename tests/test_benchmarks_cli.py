@@ -31,6 +31,7 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
     "bench_online": ([], [RESULTS]),
     "real_kitti": ([], [RESULTS]),
     "real_retrieval": ([], [RESULTS]),
+    "verification_gate": ([], [RESULTS]),
     "bench_online_growth": ([], [RESULTS]),
     "sequence_spacing": ([], [RESULTS]),
     "m2dp_signs": ([], [RESULTS]),

@@ -21,21 +21,22 @@ RIGHT_ROTATION_DEG = 2.0
 
 def slam_metrics(dataset: Any, graph: PoseGraph, closures: list[OnlineClosure],
                  ms: dict[str, np.ndarray], wall_s: float,
-                 evaluation: EvaluationConfig) -> dict[str, Any]:
+                 evaluation: EvaluationConfig, *,
+                 overlapped: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
     """Counts, per-stage time per scan and, with ground truth, ATE and right closures.
 
-    ``total`` adds up the loop's stages; ``odometry_compute`` (the registration itself,
-    which may have run beside them in another process) is reported but not added.
+    ``total`` adds up the loop's stages ``ms``; ``overlapped`` times (the registration itself,
+    which may run beside them in another process) are reported beside them, not added.
     """
     verified = [c for c in closures if c.relative_pose is not None]
-    total = sum(v for k, v in ms.items() if k != "odometry_compute")
+    total = sum(ms.values())
     out: dict[str, Any] = {
         "n_frames": len(graph), "n_closures": len(verified),
         "n_loop_edges_kept": int((graph.loop_weights > 0.5).sum()) if len(graph.loop_weights)
         else len(graph.loops),
         "wall_s": wall_s,
         "ms_per_scan": {k: {"median": float(np.median(v)), "mean": float(np.mean(v))}
-                        for k, v in {**ms, "total": total}.items()},
+                        for k, v in {**ms, **(overlapped or {}), "total": total}.items()},
         "correction_m": graph.correction}
     poses = getattr(dataset, "poses", None)
     if poses is not None and len(graph) >= 3:

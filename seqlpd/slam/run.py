@@ -35,14 +35,16 @@ OPTIMIZE_EVERY = 50
 
 
 def feed(dataset: Any, odometry: Odometry, det: LoopDetector, graph: PoseGraph,
-         *, progress: bool) -> tuple[list[OnlineClosure], dict[str, np.ndarray]]:
-    """Every scan through odometry, detector and graph; closures and per-stage ms/scan.
+         *, progress: bool
+         ) -> tuple[list[OnlineClosure], dict[str, np.ndarray], np.ndarray]:
+    """Every scan through odometry, detector and graph; closures, per-stage ms/scan and the
+    registration's own ms/scan.
 
     The next scan is read and submitted to the odometry before this one goes to the
     detector, so an :class:`~seqlpd.slam.odometry.OdometryProcess` registers it meanwhile.
     The stages ``load`` (reading and submitting the next scan), ``odometry`` (waiting for
-    this scan's pose), ``detector`` and ``graph`` add up to the loop's time per scan;
-    ``odometry_compute`` is the registration itself, wherever it ran.
+    this scan's pose), ``detector`` and ``graph`` add up to the loop's time per scan; the
+    registration itself, wherever it ran, is returned apart.
     """
     from rich.progress import Progress
 
@@ -85,7 +87,7 @@ def feed(dataset: Any, odometry: Odometry, det: LoopDetector, graph: PoseGraph,
                        f"correction {graph.correction:.2f} m")
             frame = following
     graph.optimize()
-    return closures, {**ms, "odometry_compute": compute}
+    return closures, ms, compute
 
 
 def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
@@ -113,12 +115,14 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
     try:
         t0 = time.perf_counter()
         # The odometry process takes one core; a BLAS pool spinning on both would slow it
-        # and the detector alike (on the demo drive's first 250 scans, 137 -> 105 ms/scan).
+        # and the detector alike.
         with single_threaded_blas():
-            closures, ms = feed(dataset, odometry, det, graph, progress=cfg.runtime.progress)
+            closures, ms, compute = feed(dataset, odometry, det, graph,
+                                         progress=cfg.runtime.progress)
         det.close()
         wall = time.perf_counter() - t0
-        metrics = slam_metrics(dataset, graph, closures, ms, wall, cfg.evaluation)
+        metrics = slam_metrics(dataset, graph, closures, ms, wall, cfg.evaluation,
+                               overlapped={"odometry_compute": compute})
         write_outputs(folder.path, dataset, graph, closures, plots=cfg.runtime.plots)
         return folder.publish(metrics, resolved), metrics
     except BaseException:
