@@ -13,6 +13,10 @@ a rigid transform, ``seqlpd.eval.trajectory``). KISS-ICP alone is the odometry o
 
     python benchmarks/bench_kiss_slam.py --kiss-python /opt/kslam/bin/python \\
         --drive kitti00:702:3 --drive kitti08:704:3
+
+KISS-SLAM registers on all cores (KISS-ICP's ``max_num_threads: 0``); ``seqlpd slam`` uses
+one thread unless ``--odometry-threads`` says otherwise (repeat it to run several; one is
+the only reproducible setting).
 """
 
 from __future__ import annotations
@@ -112,7 +116,8 @@ def main(argv: list[str] | None = None) -> None:
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
     rows = [{"drive": d, "kiss_slam": kiss_slam_row(
                 d, args.kiss_python, out.with_name(f"{out.stem}_{d.replace(':', '_')}.npz")),
-             "seqlpd_slam": seqlpd_slam_row(d, args.config)} for d in drives]
+             "seqlpd_slam": [seqlpd_slam_row(d, args.config, t)
+                             for t in args.odometry_threads]} for d in drives]
     out.write_text(json.dumps(rows, indent=2) + "\n")
 
 

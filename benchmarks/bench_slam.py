@@ -5,6 +5,9 @@ Each drive is ``NAME:SEED[:STRIDE[:SENSOR]]``, e.g. ``kitti00:702:3:vlp16`` (eve
 scan, about 3 m apart). KISS-SLAM runs beside it in ``bench_kiss_slam.py`` (its own environment).
 
     python benchmarks/bench_slam.py --drive kitti00:702:3 --drive kitti08:704:3
+
+``--odometry-threads 2`` (repeatable) gives KISS-ICP more threads: faster, not reproducible
+bit for bit.
 """
 
 from __future__ import annotations
@@ -42,16 +45,23 @@ def parse_drive_args(ap: argparse.ArgumentParser, argv: list[str] | None
     ap.add_argument("--drive", action="append", default=None, help="NAME:SEED[:STRIDE[:SENSOR]]")
     ap.add_argument("--config", default="demo.yaml")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--odometry-threads", type=int, action="append", default=None,
+                    help="KISS-ICP threads of seqlpd slam; repeat to run each (default 1, "
+                    "the reproducible setting)")
     _common.add_setup_only(ap)
     args = ap.parse_args(argv)
+    args.odometry_threads = args.odometry_threads or [1]
+    if min(args.odometry_threads) < 1:
+        ap.error(f"--odometry-threads must be >= 1, got {args.odometry_threads}")
     drives = args.drive or ["demo:701"]
     for d in drives:
         drive_block(d)
     return args, drives
 
 
-def seqlpd_slam_row(spec: str, config: str) -> dict[str, Any]:
-    """``seqlpd slam``'s loop on one drive: ATEs, closures, time per scan (printed too)."""
+def seqlpd_slam_row(spec: str, config: str, threads: int = 1) -> dict[str, Any]:
+    """``seqlpd slam``'s loop on one drive with ``threads`` odometry threads: ATEs,
+    closures, time per scan (printed too)."""
     from seqlpd.config.loader import load_config
     from seqlpd.slam.run import run_slam
 
@@ -59,14 +69,15 @@ def seqlpd_slam_row(spec: str, config: str) -> dict[str, Any]:
     cfg["dataset"] = drive_block(spec)
     cfg["runtime"] = {"progress": False, "plots": False}
     with tempfile.TemporaryDirectory() as tmp:
-        _, m = run_slam(cfg, None, Path(tmp))
+        _, m = run_slam(cfg, None, Path(tmp), odometry_threads=threads)
     ms = m["ms_per_scan"]
-    r = {"drive": spec, **{k: m[k] for k in (
+    r = {"drive": spec, "odometry_threads": threads, **{k: m[k] for k in (
         "n_frames", "n_closures", "n_closures_right", "ate_odometry_m", "ate_corrected_m",
         "wall_s", "ate_by_axis_m")}, "ms_per_scan_median": ms["total"]["median"],
         "ms_per_scan_mean": ms["total"]["mean"]}
     axes = r["ate_by_axis_m"]
-    print(f"{spec}: {r['n_frames']} scans, ATE KISS-ICP {r['ate_odometry_m']:.2f} m, "
+    print(f"{spec} ({threads} odometry thread{'s' if threads > 1 else ''}): "
+          f"{r['n_frames']} scans, ATE KISS-ICP {r['ate_odometry_m']:.2f} m, "
           f"seqlpd slam {r['ate_corrected_m']:.2f} m (planar "
           f"{axes['odometry']['planar']:.2f} -> {axes['corrected']['planar']:.2f} m, "
           f"vertical {axes['odometry']['vertical']:.2f} -> "
@@ -84,7 +95,8 @@ def main(argv: list[str] | None = None) -> None:
     if args.setup_only:
         return
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
-    rows = [seqlpd_slam_row(spec, args.config) for spec in drives]
+    rows = [seqlpd_slam_row(spec, args.config, t) for spec in drives
+            for t in args.odometry_threads]
     out.write_text(json.dumps(rows, indent=2) + "\n")
 
 

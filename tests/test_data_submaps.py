@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import logging
 from pathlib import Path
 
@@ -15,6 +16,8 @@ from seqlpd.data.submaps import (
     downsample_to,
     pointnetvlad_submaps,
     remove_ground,
+    voxel_count,
+    voxel_downsample,
 )
 from seqlpd.types import Frame
 
@@ -80,6 +83,31 @@ def test_downsample_to_exactly_n() -> None:
     pts = np.random.default_rng(2).uniform(-20, 20, (50000, 3))
     out = downsample_to(pts, 4096)
     assert out.shape == (4096, 3)
+
+
+@pytest.mark.parametrize("voxel", [0.05, 0.3, 1.0, 2.7, 40.0])
+def test_voxel_count_is_the_size_of_the_downsampled_cloud(voxel: float) -> None:
+    # off-grid offsets and negative coordinates, where floor and the bounds could disagree
+    pts = np.random.default_rng(5).uniform(-13.3, 7.9, (3000, 3)) + np.array([-100.0, 0.37, 1e3])
+    bounds = pts.min(axis=0), pts.max(axis=0)
+    n = voxel_downsample(pts, voxel).shape[0]
+    assert voxel_count(pts, voxel) == voxel_count(pts, voxel, bounds) == n
+    assert voxel_count(pts[:1], voxel) == 1
+
+
+@pytest.mark.parametrize(("n", "digest"), [
+    (512, "dd47a0e03bd2949389e879f72749724f1994eb1a4add9e7bd6c83984a8959380"),
+    (4096, "470394e0d81000be590638066fbefc2de4f82aafeda7ba721763ff30a4fbd7df")])
+def test_downsample_to_gives_the_cloud_the_shipped_weights_were_trained_on(
+        n: int, digest: str) -> None:
+    """The count-only voxel search must choose the voxel that the search computing every
+    centroid chose (the digests are its output): a checkpoint sees its training input."""
+    rng = np.random.default_rng(6)
+    pts = np.r_[rng.uniform(-40, 40, (15000, 3)) * [1, 1, 0.1],
+                rng.normal(size=(3000, 3)) * [2, 2, 1] + [10, -5, 1]]
+    out = downsample_to(pts, n, seed=1)
+    assert out.shape == (n, 3)
+    assert hashlib.sha256(out.tobytes()).hexdigest() == digest
 
 
 class _Drive(Dataset):

@@ -83,3 +83,18 @@ def test_a_failing_child_is_raised_here_with_its_traceback() -> None:
             odometry.pose()
     finally:
         odometry.close()
+
+
+@pytest.mark.parametrize("threads", [0, -1, 1.5, True])
+def test_odometry_threads_must_be_a_positive_integer(threads: object) -> None:
+    with pytest.raises(InputError, match=rf"odometry threads must be an integer >= 1, got "
+                                         rf"{threads!r}"):
+        make_odometry(process=True, threads=threads)
+
+
+def test_more_odometry_threads_register_the_same_motion() -> None:
+    """Two threads sum in a timing-dependent order, so equality is to rounding, not bits."""
+    scans = _scans()
+    one = _poses(make_odometry(process=True), scans)
+    two = _poses(make_odometry(process=True, threads=2), scans)
+    np.testing.assert_allclose(two, one, atol=1e-6)

@@ -18,13 +18,17 @@ def slam_cmd(
     odometry_process: bool = typer.Option(
         True, "--odometry-process/--inline-odometry", help="register scans in a child "
         "process beside the detector, or in this one (same poses either way)"),
+    odometry_threads: int = typer.Option(
+        1, "--odometry-threads", min=1, help="KISS-ICP registration threads; above 1 is "
+        "faster but not reproducible bit for bit (its parallel sums follow thread timing)"),
 ) -> None:
     """KISS-ICP odometry, seqlpd's verified closures and a GTSAM pose graph; writes the
     corrected and the odometry trajectories under OUT/<name>_slam/<timestamp>/."""
     from seqlpd.slam.run import run_slam
 
     folder, m = run_slam(config, data, out, frames=frames, max_range=max_range,
-                          odometry_process=odometry_process)
+                          odometry_process=odometry_process,
+                          odometry_threads=odometry_threads)
     ate = ""
     if "ate_corrected_m" in m:
         ate = (f"; ATE odometry {m['ate_odometry_m']:.2f} m, corrected "

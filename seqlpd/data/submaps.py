@@ -70,20 +70,42 @@ def remove_ground(points: np.ndarray, method: Ground = "ransac", *, seed: int = 
         return points
     normal, origin = normal[flat], trip[good][flat, 0]
     d = -np.einsum("ij,ij->i", normal, origin)
-    inliers = (np.abs(probe @ normal.T + d) < threshold).sum(axis=0)
+    off = probe @ normal.T  # (probes, planes): in place, several times faster than chained
+    off += d
+    np.abs(off, out=off)
+    inliers = np.count_nonzero(off < threshold, axis=0)
     best = int(np.argmax(inliers))
     dist = points[:, :3] @ normal[best] + d[best]
     return points[dist > threshold]
 
 
+def _voxel_keys(points: np.ndarray, voxel: float,
+                bounds: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """One int64 per point naming its ``voxel``-sized cube (np.unique on rows, axis=0, is
+    many times slower than on these). ``bounds``, the points' per-axis minimum and maximum,
+    spares the search that calls this many times their reductions: floor(x / voxel) is
+    monotone in x, so the keys' extremes are those of the bounds."""
+    lo, hi = bounds if bounds is not None else (points[:, :3].min(axis=0),
+                                                points[:, :3].max(axis=0))
+    first = np.floor(lo / voxel).astype(np.int64)
+    span = np.floor(hi / voxel).astype(np.int64) - first + 1
+    keys = np.floor(points[:, :3] / voxel).astype(np.int64)
+    keys -= first
+    return (keys[:, 0] * span[1] + keys[:, 1]) * span[2] + keys[:, 2]
+
+
+def voxel_count(points: np.ndarray, voxel: float,
+                bounds: tuple[np.ndarray, np.ndarray] | None = None) -> int:
+    """How many points :func:`voxel_downsample` leaves, without computing them."""
+    flat = _voxel_keys(points, voxel, bounds)
+    flat.sort()
+    return int(np.count_nonzero(flat[1:] != flat[:-1])) + min(flat.size, 1)
+
+
 def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
     """Centroid of the points in each occupied ``voxel``-sized cube."""
-    keys = np.floor(points[:, :3] / voxel).astype(np.int64)
-    keys -= keys.min(axis=0)
-    span = keys.max(axis=0) + 1
-    # One int64 per voxel: np.unique on rows (axis=0) is many times slower.
-    flat = (keys[:, 0] * span[1] + keys[:, 1]) * span[2] + keys[:, 2]
-    _, inv, counts = np.unique(flat, return_inverse=True, return_counts=True)
+    _, inv, counts = np.unique(_voxel_keys(points, voxel), return_inverse=True,
+                               return_counts=True)
     out = np.zeros((counts.size, 3))
     for c in range(3):
         out[:, c] = np.bincount(inv, weights=points[:, c], minlength=counts.size)
@@ -97,20 +119,20 @@ def downsample_to(points: np.ndarray, n: int = 4096, *, seed: int = 0,
     pts = np.asarray(points, dtype=np.float64)[:, :3]
     if pts.shape[0] == 0:
         raise InputError("cannot make a submap from an empty cloud")
+    # The search needs only counts; the centroids are computed once, for the voxel chosen.
+    bounds = pts.min(axis=0), pts.max(axis=0)
     lo, hi = 0.0, start_voxel
-    best = voxel_downsample(pts, hi)
-    while best.shape[0] > n:
+    while voxel_count(pts, hi, bounds) > n:
         lo, hi = hi, hi * 2.0
-        best = voxel_downsample(pts, hi)
     for _ in range(10):  # bisect towards the largest count that still fits
         if lo <= 0.0 or hi - lo < 1e-3:
             break
         mid = 0.5 * (lo + hi)
-        cand = voxel_downsample(pts, mid)
-        if cand.shape[0] <= n:
-            hi, best = mid, cand
+        if voxel_count(pts, mid, bounds) <= n:
+            hi = mid
         else:
             lo = mid
+    best = voxel_downsample(pts, hi)
     if best.shape[0] < n:
         rng = np.random.default_rng(seed)
         fill = pts[rng.choice(pts.shape[0], n - best.shape[0], replace=pts.shape[0] < n)]

@@ -1,8 +1,10 @@
 """KISS-ICP's registration (PyPI ``kiss-icp``) as ``seqlpd slam``'s odometry, scan by scan.
 
-KISS-ICP is imported when the odometry is built. Its registration runs on one thread, so the
-same scans give the same poses whatever the machine's load (``max_num_threads: 1``): its
-parallel reduction sums in an order that depends on thread timing.
+KISS-ICP is imported when the odometry is built. Its registration runs on one thread by
+default, so the same scans give the same poses whatever the machine's load: its parallel
+reduction (``max_num_threads`` above 1) sums in an order that depends on thread timing, and
+two runs then differ in the last bits of their poses (about 1e-13 m after 150 scans), which
+can tip a later threshold.
 """
 
 from __future__ import annotations
@@ -19,7 +21,10 @@ class KissOdometry:
     threshold), one :meth:`register` call per scan."""
 
     def __init__(self, *, max_range: float = 100.0, min_range: float = 0.0,
-                 voxel_size: float | None = None, deskew: bool = False) -> None:
+                 voxel_size: float | None = None, deskew: bool = False,
+                 threads: int = 1) -> None:
+        if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+            raise InputError(f"odometry threads must be an integer >= 1, got {threads!r}")
         try:
             from kiss_icp.config.parser import KISSConfig
             from kiss_icp.kiss_icp import KissICP
@@ -28,7 +33,7 @@ class KissOdometry:
                              "'seqlpd[slam]' (PyPI kiss-icp)") from exc
         cfg = KISSConfig(data={"max_range": max_range, "min_range": min_range,
                                "deskew": deskew},
-                         registration={"max_num_threads": 1},
+                         registration={"max_num_threads": threads},
                          mapping={"voxel_size": voxel_size or max_range / 100.0})
         self._icp: Any = KissICP(cfg)
 

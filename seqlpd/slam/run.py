@@ -92,11 +92,14 @@ def feed(dataset: Any, odometry: Odometry, det: LoopDetector, graph: PoseGraph,
 
 def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
              frames: int | None = None, max_range: float = 100.0,
-             odometry_process: bool = True) -> tuple[Path, dict[str, Any]]:
+             odometry_process: bool = True, odometry_threads: int = 1
+             ) -> tuple[Path, dict[str, Any]]:
     """Run the SLAM loop over a dataset; write trajectories, closures, graph and metrics.
 
     ``odometry_process`` runs KISS-ICP in a child process beside the detector (the poses
-    are the same either way).
+    are the same either way). ``odometry_threads`` above 1 lets KISS-ICP's registration use
+    that many threads: faster, but its poses then vary in the last bits from run to run,
+    so the run is no longer reproducible bit for bit.
     """
     from seqlpd.config.loader import load_config
     from seqlpd.slam.report import slam_metrics, write_outputs
@@ -110,7 +113,11 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
         dataset = _first(dataset, frames)
     det = LoopDetector.from_assembly(assembly)
     graph = PoseGraph()
-    odometry = make_odometry(process=odometry_process, max_range=max_range)
+    if odometry_threads > 1:
+        logger.warning("odometry on %d threads: KISS-ICP's parallel sums depend on thread "
+                       "timing, so two runs can differ", odometry_threads)
+    odometry = make_odometry(process=odometry_process, max_range=max_range,
+                             threads=odometry_threads)
     folder = RunFolder(out, cfg.name + "_slam")
     try:
         t0 = time.perf_counter()
@@ -123,6 +130,9 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
         wall = time.perf_counter() - t0
         metrics = slam_metrics(dataset, graph, closures, ms, wall, cfg.evaluation,
                                overlapped={"odometry_compute": compute})
+        metrics["odometry"] = {"registration": "kiss-icp", "max_range_m": max_range,
+                               "threads": odometry_threads, "process": odometry_process,
+                               "reproducible": odometry_threads == 1}
         write_outputs(folder.path, dataset, graph, closures, plots=cfg.runtime.plots)
         return folder.publish(metrics, resolved), metrics
     except BaseException:
