@@ -8,12 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from seqlpd.errors import InputError
+from seqlpd.errors import ConfigError, InputError
 from seqlpd.eval.trajectory import ate_by_axis, ate_rmse
 
 pytest.importorskip("gtsam", reason="the pose graph needs GTSAM: pip install 'seqlpd[slam]'")
 
 from seqlpd.slam import PoseGraph
+from seqlpd.slam.pose_graph import LEVEL_SIGMA
 from seqlpd.slam.drift import drifting_odometry
 from seqlpd.slam.drift import planar as se2
 
@@ -32,8 +33,8 @@ def true_loops(truth: np.ndarray, n_lap: int = 400, every: int = 10) -> list[tup
 
 
 def build(odo: np.ndarray, truth: np.ndarray, loops: list[tuple[int, int]],
-          wrong: int = 0, seed: int = 1) -> PoseGraph:
-    g = PoseGraph()
+          wrong: int = 0, seed: int = 1, level_sigma: float | None = None) -> PoseGraph:
+    g = PoseGraph(level_sigma=level_sigma)
     for t in odo:
         g.add_pose(t)
     for q, m in loops:
@@ -56,11 +57,12 @@ def test_closures_correct_a_drifting_trajectory() -> None:
     assert g.correction > 1.0
 
 
-def test_ten_percent_wrong_closures_do_not_wreck_the_map() -> None:
+@pytest.mark.parametrize("level_sigma", [None, LEVEL_SIGMA])
+def test_ten_percent_wrong_closures_do_not_wreck_the_map(level_sigma: float | None) -> None:
     truth, odo = two_laps(seed=3)
     loops = true_loops(truth)
-    clean = ate_rmse(build(odo, truth, loops).poses, truth)
-    g = build(odo, truth, loops, wrong=len(loops) // 10)
+    clean = ate_rmse(build(odo, truth, loops, level_sigma=level_sigma).poses, truth)
+    g = build(odo, truth, loops, wrong=len(loops) // 10, level_sigma=level_sigma)
     faulty = ate_rmse(g.poses, truth)
     assert faulty <= 1.1 * clean + 0.05, (clean, faulty)
     assert (g.loop_weights[:len(loops)] > 0.5).all()  # the true ones kept
@@ -115,3 +117,44 @@ def test_ate_is_zero_for_a_moved_copy_and_refuses_mismatched_shapes() -> None:
     assert abs(np.hypot(axes["planar"], axes["vertical"]) - ate_rmse(lifted, truth)) < 1e-9
     with pytest.raises(InputError, match="equal length"):
         ate_rmse(odo[:10], truth)
+
+
+def _pitched(angle: float) -> np.ndarray:
+    t = np.eye(4)
+    c, s = np.cos(angle), np.sin(angle)
+    t[[0, 0, 2, 2], [0, 2, 0, 2]] = c, s, -s, c
+    return t
+
+
+def test_the_level_prior_removes_height_drift_between_revisits() -> None:
+    """Odometry that also pitches a little each step climbs out of a flat world where no
+    loop pins it; the level prior keeps it down, while loops still fix the plane."""
+    truth, odo = two_laps(seed=4)
+    rng = np.random.default_rng(4)
+    pitched = [odo[0]]
+    for i in range(1, len(odo)):  # the same planar drift, plus a pitch bias and noise
+        rel = np.linalg.inv(odo[i - 1]) @ odo[i]
+        pitched.append(pitched[-1] @ rel @ _pitched(2e-3 + rng.normal(0.0, 5e-4)))
+    odo = np.stack(pitched)
+    loops = true_loops(truth, every=40)
+    free, level = build(odo, truth, loops), build(odo, truth, loops, level_sigma=LEVEL_SIGMA)
+    assert ate_by_axis(odo, truth)["vertical"] > 1.0  # the climb is real
+    v_free = ate_by_axis(free.poses, truth)["vertical"]
+    v_level = ate_by_axis(level.poses, truth)["vertical"]
+    assert v_level < v_free / 3, (v_free, v_level)
+    assert ate_by_axis(level.poses, truth)["planar"] < 1.5 * ate_by_axis(free.poses, truth)["planar"]
+
+
+def test_the_level_prior_takes_a_tilted_mount() -> None:
+    """A sensor mounted pitched by 0.2 rad keeps its tilt once ``up_axis`` says where up is
+    in its frame: the true trajectory is left where it is."""
+    truth, _ = two_laps(n_lap=100)
+    mounted = np.stack([t @ _pitched(-0.2) for t in truth])
+    up = _pitched(-0.2)[:3, :3].T @ [0.0, 0.0, 1.0]
+    g = PoseGraph(level_sigma=0.05, up_axis=tuple(up))
+    for t in mounted:
+        g.add_pose(t)
+    g.add_loop(150, 50, np.linalg.inv(mounted[50]) @ mounted[150])
+    np.testing.assert_allclose(g.optimize(), mounted, atol=1e-6)
+    with pytest.raises(ConfigError, match="up_axis must be a finite non-zero vector"):
+        PoseGraph(level_sigma=0.05, up_axis=(0.0, 0.0, 0.0))

@@ -40,3 +40,10 @@ def test_slam_corrects_the_demo_drive(tmp_path: Path) -> None:
     assert corrected.shape == (m["n_frames"], 12)
     assert (run / "poses_odometry.tum").is_file() and (run / "pose_graph.g2o").is_file()
     assert (run / "trajectories.png").stat().st_size > 10_000
+
+
+def test_the_cli_level_prior_is_the_library_default() -> None:
+    from seqlpd.cli import slam
+    from seqlpd.slam.pose_graph import LEVEL_SIGMA
+
+    assert slam.LEVEL_SIGMA == LEVEL_SIGMA

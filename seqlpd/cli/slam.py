@@ -6,6 +6,10 @@ from pathlib import Path
 
 import typer
 
+#: seqlpd.slam.pose_graph.LEVEL_SIGMA, spelled out so that the CLI starts without pydantic and
+#: NumPy (tests/test_slam_cli.py holds the two equal)
+LEVEL_SIGMA = 0.05
+
 
 def slam_cmd(
     config: str = typer.Argument("demo.yaml", help="pipeline YAML (path or built-in name); "
@@ -21,6 +25,10 @@ def slam_cmd(
     odometry_threads: int = typer.Option(
         1, "--odometry-threads", min=1, help="KISS-ICP registration threads; above 1 is "
         "faster but not reproducible bit for bit (its parallel sums follow thread timing)"),
+    level_sigma: float = typer.Option(
+        LEVEL_SIGMA, "--level-sigma", min=0.0, help="radians: pose-graph prior that the sensor's up "
+        "axis stays near the first scan's, as on a ground vehicle; 0 turns it off (handheld "
+        "or aerial sensors)"),
 ) -> None:
     """KISS-ICP odometry, seqlpd's verified closures and a GTSAM pose graph; writes the
     corrected and the odometry trajectories under OUT/<name>_slam/<timestamp>/."""
@@ -28,7 +36,7 @@ def slam_cmd(
 
     folder, m = run_slam(config, data, out, frames=frames, max_range=max_range,
                           odometry_process=odometry_process,
-                          odometry_threads=odometry_threads)
+                          odometry_threads=odometry_threads, level_sigma=level_sigma or None)
     ate = ""
     if "ate_corrected_m" in m:
         ate = (f"; ATE odometry {m['ate_odometry_m']:.2f} m, corrected "

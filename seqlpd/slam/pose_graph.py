@@ -14,6 +14,12 @@ A fixed Cauchy or Huber kernel (``kernel: cauchy``/``huber``, ``kernel_width`` s
 cheaper alternative; it also down-weights the *true* closures of a trajectory that has drifted
 by many sigmas, which is why it is not the default.
 
+Odometry drifts in pitch and roll, and so in height, wherever no loop closes; loop edges only
+pin the places that are revisited. ``level_sigma`` adds a weak prior to every keyframe that
+its up axis stays near the first keyframe's (GTSAM's ``AttitudeFactorPose3``, yaw free), which
+holds for a ground vehicle's sensor to within the road's slope. It is off by default, since a
+handheld or aerial sensor tilts freely; ``seqlpd slam`` turns it on.
+
 GTSAM is imported when a graph is built, so ``import seqlpd`` stays light and the class can be
 named without the extra installed. Every input is checked before the graph changes: a rejected
 pose or closure leaves it exactly as it was.
@@ -25,12 +31,17 @@ import logging
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from seqlpd.errors import ConfigError, InputError
 from seqlpd.export.common import check_pose
 
 logger = logging.getLogger(__name__)
+
+
+#: ``seqlpd slam``'s ``level_sigma``, radians, chosen on the tuning drives kitti05:11 and
+#: kitti08:21 (docs/slam.md), where odometry alone drifts in height by metres.
+LEVEL_SIGMA = 0.05
 
 
 class PoseGraphParams(BaseModel):
@@ -50,6 +61,21 @@ class PoseGraphParams(BaseModel):
                                       "chi-square residual is below this quantile is an "
                                       "inlier")
     max_iterations: int = Field(100, ge=1)
+    level_sigma: float | None = Field(
+        None, gt=0, description="radians: each keyframe's up axis (its z) stays within about "
+        "this of the first keyframe's, as a ground vehicle's does (a weak gravity prior); "
+        "None: no such prior, for sensors that tilt freely")
+    up_axis: tuple[float, float, float] = Field(
+        (0.0, 0.0, 1.0), description="level_sigma: the world's up direction in the sensor "
+        "frame, constant on a vehicle (its z axis for a level mount)")
+
+    @field_validator("up_axis")
+    @classmethod
+    def _unit(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
+        norm = float(np.linalg.norm(v))
+        if not np.isfinite(norm) or norm < 1e-9:
+            raise ValueError(f"up_axis must be a finite non-zero vector, got {v}")
+        return (v[0] / norm, v[1] / norm, v[2] / norm)
 
 
 def _missing_gtsam(exc: ImportError) -> InputError:
@@ -86,7 +112,10 @@ class PoseGraph:
             est = gtsam.noiseModel.mEstimator
             kernel = (est.Cauchy if p.kernel == "cauchy" else est.Huber).Create(p.kernel_width)
             self._loop_noise = gtsam.noiseModel.Robust.Create(kernel, base)
-        self._known_inliers: list[int] = []  # factor indices: the prior and odometry edges
+        self._known_inliers: list[int] = []  # factor indices: priors and odometry edges
+        self._level_noise = (None if p.level_sigma is None
+                             else gtsam.noiseModel.Isotropic.Sigma(2, p.level_sigma))
+        self._up: Any = None  # the world's up, from the first keyframe
         self._loop_factors: list[int] = []
 
     def __len__(self) -> int:
@@ -121,9 +150,22 @@ class PoseGraph:
             self._known_inliers.append(self.graph.size())
             self.graph.add(g.BetweenFactorPose3(i - 1, i, g.Pose3(rel), self._odo_noise))
             new = self._estimate[-1] @ rel
+        if self._level_noise is not None:
+            self._add_level_prior(i, t)
         self.odometry.append(t)
         self._estimate.append(new)
         return i
+
+    def _add_level_prior(self, i: int, pose: np.ndarray) -> None:
+        """Keyframe ``i``'s ``up_axis`` should point where the first keyframe's did:
+        odometry drifts in pitch and roll without bound where no loop closes, and a
+        vehicle's up stays within a few degrees of gravity. 2-DoF: yaw stays free."""
+        g = self._gtsam
+        up = np.asarray(self.params.up_axis, np.float64)
+        if self._up is None:
+            self._up = g.Unit3(pose[:3, :3] @ up)
+        self._known_inliers.append(self.graph.size())
+        self.graph.add(g.AttitudeFactorPose3(i, self._up, self._level_noise, g.Unit3(up)))
 
     def add_loop(self, query: int, match: int, relative_pose: np.ndarray) -> None:
         """Add a loop edge: ``relative_pose`` maps keyframe ``query``'s points into keyframe

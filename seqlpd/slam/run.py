@@ -24,7 +24,7 @@ from seqlpd.online.detector import LoopDetector
 from seqlpd.online.params import OnlineClosure
 from seqlpd.run_folder import RunFolder, check_results_root
 from seqlpd.slam.odometry import Odometry, make_odometry
-from seqlpd.slam.pose_graph import PoseGraph
+from seqlpd.slam.pose_graph import LEVEL_SIGMA, PoseGraph
 
 logger = logging.getLogger(__name__)
 
@@ -92,14 +92,16 @@ def feed(dataset: Any, odometry: Odometry, det: LoopDetector, graph: PoseGraph,
 
 def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
              frames: int | None = None, max_range: float = 100.0,
-             odometry_process: bool = True, odometry_threads: int = 1
-             ) -> tuple[Path, dict[str, Any]]:
+             odometry_process: bool = True, odometry_threads: int = 1,
+             level_sigma: float | None = LEVEL_SIGMA) -> tuple[Path, dict[str, Any]]:
     """Run the SLAM loop over a dataset; write trajectories, closures, graph and metrics.
 
     ``odometry_process`` runs KISS-ICP in a child process beside the detector (the poses
     are the same either way). ``odometry_threads`` above 1 lets KISS-ICP's registration use
     that many threads: faster, but its poses then vary in the last bits from run to run,
-    so the run is no longer reproducible bit for bit.
+    so the run is no longer reproducible bit for bit. ``level_sigma`` (radians) is the pose
+    graph's prior that the sensor's up axis stays near the first scan's, as on a ground
+    vehicle (:class:`~seqlpd.slam.pose_graph.PoseGraphParams`); None turns it off.
     """
     from seqlpd.config.loader import load_config
     from seqlpd.slam.report import slam_metrics, write_outputs
@@ -112,7 +114,7 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
     if frames is not None:
         dataset = _first(dataset, frames)
     det = LoopDetector.from_assembly(assembly)
-    graph = PoseGraph()
+    graph = PoseGraph(level_sigma=level_sigma)
     if odometry_threads > 1:
         logger.warning("odometry on %d threads: KISS-ICP's parallel sums depend on thread "
                        "timing, so two runs can differ", odometry_threads)
@@ -133,6 +135,7 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
         metrics["odometry"] = {"registration": "kiss-icp", "max_range_m": max_range,
                                "threads": odometry_threads, "process": odometry_process,
                                "reproducible": odometry_threads == 1}
+        metrics["pose_graph"] = graph.params.model_dump()
         write_outputs(folder.path, dataset, graph, closures, plots=cfg.runtime.plots)
         return folder.publish(metrics, resolved), metrics
     except BaseException:
