@@ -26,9 +26,9 @@ def slam_cmd(
         1, "--odometry-threads", min=1, help="KISS-ICP registration threads; above 1 is "
         "faster but not reproducible bit for bit (its parallel sums follow thread timing)"),
     level_sigma: float = typer.Option(
-        LEVEL_SIGMA, "--level-sigma", min=0.0, help="radians: pose-graph prior that the sensor's up "
-        "axis stays near the first scan's, as on a ground vehicle; 0 turns it off (handheld "
-        "or aerial sensors)"),
+        LEVEL_SIGMA, "--level-sigma", min=0.0, help="radians: pose-graph prior that the "
+        "sensor's up axis stays near the first scan's, as on a ground vehicle; 0 turns it "
+        "off (handheld or aerial sensors)"),
 ) -> None:
     """KISS-ICP odometry, seqlpd's verified closures and a GTSAM pose graph; writes the
     corrected and the odometry trajectories under OUT/<name>_slam/<timestamp>/."""
