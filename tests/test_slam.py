@@ -14,9 +14,9 @@ from seqlpd.eval.trajectory import ate_by_axis, ate_rmse
 pytest.importorskip("gtsam", reason="the pose graph needs GTSAM: pip install 'seqlpd[slam]'")
 
 from seqlpd.slam import PoseGraph
-from seqlpd.slam.pose_graph import LEVEL_SIGMA
 from seqlpd.slam.drift import drifting_odometry
 from seqlpd.slam.drift import planar as se2
+from seqlpd.slam.pose_graph import LEVEL_SIGMA
 
 
 def two_laps(seed: int = 0, n_lap: int = 400) -> tuple[np.ndarray, np.ndarray]:
