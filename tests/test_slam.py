@@ -142,7 +142,8 @@ def test_the_level_prior_removes_height_drift_between_revisits() -> None:
     v_free = ate_by_axis(free.poses, truth)["vertical"]
     v_level = ate_by_axis(level.poses, truth)["vertical"]
     assert v_level < v_free / 3, (v_free, v_level)
-    assert ate_by_axis(level.poses, truth)["planar"] < 1.5 * ate_by_axis(free.poses, truth)["planar"]
+    planar = ate_by_axis(level.poses, truth)["planar"]
+    assert planar < 1.5 * ate_by_axis(free.poses, truth)["planar"]
 
 
 def test_the_level_prior_takes_a_tilted_mount() -> None:
