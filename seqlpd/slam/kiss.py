@@ -3,8 +3,7 @@
 KISS-ICP is imported when the odometry is built. Its registration runs on one thread by
 default, so the same scans give the same poses whatever the machine's load: its parallel
 reduction (``max_num_threads`` above 1) sums in an order that depends on thread timing, and
-two runs then differ in the last bits of their poses (about 1e-13 m after 150 scans), which
-can tip a later threshold.
+two runs then differ in the last bits of their poses, which can tip a later threshold.
 """
 
 from __future__ import annotations

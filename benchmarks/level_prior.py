@@ -1,0 +1,100 @@
+"""How the pose graph's level prior (``level_sigma``) changes ``seqlpd slam``'s ATE.
+
+Each drive runs once through ``seqlpd slam`` without the prior; its odometry and verified
+closures are then optimised again with each ``--sigma`` (0: no prior). The closures do not
+depend on the graph (the detector sees odometry poses), so this is the run the same sigma
+would give, up to where the periodic optimisations leave the final one to start from.
+Prints and writes, per drive and sigma, the ATE with its planar and vertical parts and the
+loop edges kept. ``seqlpd slam``'s default (``LEVEL_SIGMA``) was chosen with
+
+    python benchmarks/level_prior.py --drive kitti05:11:3 --drive kitti08:21:3 \\
+        --sigma 0 0.3 0.1 0.05 0.03 0.01
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common
+from bench_slam import drive_block, parse_drive_args
+
+
+def kitti_poses(path: Path) -> np.ndarray:
+    """``(N, 4, 4)`` poses from a KITTI pose file."""
+    rows = np.loadtxt(path, ndmin=2).reshape(-1, 3, 4)
+    out = np.tile(np.eye(4), (len(rows), 1, 1))
+    out[:, :3] = rows
+    return out
+
+
+def drive_rows(spec: str, config: str, sigmas: list[float], threads: int) -> list[dict[str, Any]]:
+    """One ``seqlpd slam`` run of the drive, its graph re-optimised with each sigma."""
+    from seqlpd.config.loader import load_config
+    from seqlpd.eval.trajectory import ate_by_axis, ate_rmse
+    from seqlpd.export import read_closures_csv
+    from seqlpd.slam.pose_graph import PoseGraph
+    from seqlpd.slam.run import run_slam
+
+    _, cfg = load_config(config)
+    cfg["dataset"] = drive_block(spec)
+    cfg["runtime"] = {"progress": False, "plots": False}
+    with tempfile.TemporaryDirectory() as tmp:
+        folder, m = run_slam(cfg, None, Path(tmp), level_sigma=None, odometry_threads=threads)
+        odometry = kitti_poses(folder / "poses_odometry.txt")
+        closures = [c for c in read_closures_csv(folder / "closures.csv")
+                    if c.relative_pose is not None]
+    from seqlpd.plugins.registry import build
+
+    block = drive_block(spec)
+    truth = np.asarray(build("dataset", block["type"], **block["params"]).poses, np.float64)
+    rows = []
+    for sigma in sigmas:
+        graph = PoseGraph(level_sigma=sigma or None)
+        for pose in odometry:
+            graph.add_pose(pose)
+        for c in closures:
+            graph.add_loop(c.query, c.match, c.relative_pose)
+        poses = graph.optimize()
+        axes = ate_by_axis(poses, truth)
+        rows.append({"drive": spec, "level_sigma": sigma, "n_frames": len(odometry),
+                     "n_closures": len(closures),
+                     "n_loop_edges_kept": int((graph.loop_weights > 0.5).sum()),
+                     "ate_odometry_m": m["ate_odometry_m"], "ate_m": ate_rmse(poses, truth),
+                     "ate_planar_m": axes["planar"], "ate_vertical_m": axes["vertical"]})
+        r = rows[-1]
+        print(f"{spec} sigma {sigma:g}: ATE {r['ate_m']:.2f} m (planar {r['ate_planar_m']:.2f}, "
+              f"vertical {r['ate_vertical_m']:.2f}; odometry {r['ate_odometry_m']:.2f}), "
+              f"{r['n_loop_edges_kept']} of {r['n_closures']} loop edges kept", flush=True)
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Every drive at every sigma; print and write one row each."""
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("--sigma", type=float, nargs="+", default=[0.0, 0.05],
+                    help="level_sigma values, radians (0: no prior)")
+    args, drives = parse_drive_args(ap, argv)
+    if min(args.sigma) < 0:
+        ap.error(f"--sigma must be >= 0, got {args.sigma}")
+    out = _common.prepare_output(args.json or _common.RESULTS / "level_prior.json")
+    if args.setup_only:
+        return
+    print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
+    rows = [r for d in drives for r in drive_rows(d, args.config, args.sigma,
+                                                  args.odometry_threads[0])]
+    out.write_text(json.dumps(rows, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
