@@ -5,7 +5,9 @@ closures are then optimised again with each ``--sigma`` (0: no prior). The closu
 depend on the graph (the detector sees odometry poses), so this is the run the same sigma
 would give, up to where the periodic optimisations leave the final one to start from.
 Prints and writes, per drive and sigma, the ATE with its planar and vertical parts and the
-loop edges kept. ``seqlpd slam``'s default (``LEVEL_SIGMA``) was chosen with
+loop edges kept, and the ATE once 10% more closures between random keyframes, with random
+poses, are added (the issue's fault test). ``seqlpd slam``'s default (``LEVEL_SIGMA``)
+was chosen with
 
     python benchmarks/level_prior.py --drive kitti05:11:3 --drive kitti08:21:3 \\
         --sigma 0 0.3 0.1 0.05 0.03 0.01
@@ -43,7 +45,6 @@ def drive_rows(spec: str, config: str, sigmas: list[float], threads: int) -> lis
     from seqlpd.config.loader import load_config
     from seqlpd.eval.trajectory import ate_by_axis, ate_rmse
     from seqlpd.export import read_closures_csv
-    from seqlpd.slam.pose_graph import PoseGraph
     from seqlpd.slam.run import run_slam
 
     _, cfg = load_config(config)
@@ -58,25 +59,57 @@ def drive_rows(spec: str, config: str, sigmas: list[float], threads: int) -> lis
 
     block = drive_block(spec)
     truth = np.asarray(build("dataset", block["type"], **block["params"]).poses, np.float64)
+    loops = [(c.query, c.match, np.asarray(c.relative_pose)) for c in closures]
     rows = []
     for sigma in sigmas:
-        graph = PoseGraph(level_sigma=sigma or None)
-        for pose in odometry:
-            graph.add_pose(pose)
-        for c in closures:
-            graph.add_loop(c.query, c.match, c.relative_pose)
-        poses = graph.optimize()
-        axes = ate_by_axis(poses, truth)
+        graph = optimised(odometry, loops, sigma)
+        faulty = optimised(odometry, loops + wrong_loops(len(odometry), len(loops) // 10),
+                           sigma)
+        axes = ate_by_axis(graph.poses, truth)
         rows.append({"drive": spec, "level_sigma": sigma, "n_frames": len(odometry),
                      "n_closures": len(closures),
                      "n_loop_edges_kept": int((graph.loop_weights > 0.5).sum()),
-                     "ate_odometry_m": m["ate_odometry_m"], "ate_m": ate_rmse(poses, truth),
-                     "ate_planar_m": axes["planar"], "ate_vertical_m": axes["vertical"]})
+                     "ate_odometry_m": m["ate_odometry_m"],
+                     "ate_m": ate_rmse(graph.poses, truth),
+                     "ate_planar_m": axes["planar"], "ate_vertical_m": axes["vertical"],
+                     "ate_with_10pct_wrong_m": ate_rmse(faulty.poses, truth),
+                     "wrong_kept": int((faulty.loop_weights[len(loops):] > 0.5).sum())})
         r = rows[-1]
         print(f"{spec} sigma {sigma:g}: ATE {r['ate_m']:.2f} m (planar {r['ate_planar_m']:.2f}, "
               f"vertical {r['ate_vertical_m']:.2f}; odometry {r['ate_odometry_m']:.2f}), "
-              f"{r['n_loop_edges_kept']} of {r['n_closures']} loop edges kept", flush=True)
+              f"{r['n_loop_edges_kept']} of {r['n_closures']} loop edges kept; with 10% "
+              f"wrong closures {r['ate_with_10pct_wrong_m']:.2f} m, {r['wrong_kept']} of "
+              f"them kept", flush=True)
     return rows
+
+
+def optimised(odometry: np.ndarray, loops: list[tuple[int, int, np.ndarray]],
+              sigma: float) -> Any:
+    """A pose graph of the odometry and loops at ``level_sigma`` (0: none), optimised."""
+    from seqlpd.slam.pose_graph import PoseGraph
+
+    graph = PoseGraph(level_sigma=sigma or None)
+    for pose in odometry:
+        graph.add_pose(pose)
+    for q, match, t in loops:
+        graph.add_loop(q, match, t)
+    graph.optimize()
+    return graph
+
+
+def wrong_loops(n: int, count: int, seed: int = 1) -> list[tuple[int, int, np.ndarray]]:
+    """``count`` closures between random keyframes at least 50 apart, with random poses
+    (up to 20 m and any yaw), as the issue's fault test injects them."""
+    from seqlpd.slam.drift import planar
+
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        match = int(rng.integers(0, n - 100))
+        q = int(rng.integers(match + 50, n))
+        x, y = rng.uniform(-20, 20, 2)
+        out.append((q, match, planar(float(x), float(y), float(rng.uniform(-np.pi, np.pi)))))
+    return out
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -11,6 +11,7 @@ import pytest
 
 from seqlpd.core.dataset import Dataset
 from seqlpd.data.submaps import (
+    canonical_order,
     canonical_yaw,
     cut_scan,
     downsample_to,
@@ -83,6 +84,22 @@ def test_downsample_to_exactly_n() -> None:
     pts = np.random.default_rng(2).uniform(-20, 20, (50000, 3))
     out = downsample_to(pts, 4096)
     assert out.shape == (4096, 3)
+
+
+@pytest.mark.parametrize("kind", ["scan", "grid", "nan"])
+def test_canonical_order_is_lexsort(kind: str) -> None:
+    """The same permutation as the three-key lexsort, ties (equal x, -0.0 against 0.0,
+    duplicate rows) and NaN included, so prepared clouds are what they were."""
+    rng = np.random.default_rng(8)
+    if kind == "scan":
+        pts = rng.normal(0, 20, (20000, 3)).astype(np.float32).astype(np.float64)
+        pts[::97, 0] = pts[1::97, 0][: len(pts[::97])]  # some equal x
+    else:
+        pts = rng.integers(-3, 3, (3000, 3)).astype(np.float64)
+        pts[rng.random(3000) < 0.2, 0] = -0.0
+        if kind == "nan":
+            pts[::50, 1] = np.nan
+    np.testing.assert_array_equal(canonical_order(pts), np.lexsort(pts.T[::-1]))
 
 
 @pytest.mark.parametrize("voxel", [0.05, 0.3, 1.0, 2.7, 40.0])

@@ -102,6 +102,28 @@ def voxel_count(points: np.ndarray, voxel: float,
     return int(np.count_nonzero(flat[1:] != flat[:-1])) + min(flat.size, 1)
 
 
+def canonical_order(points: np.ndarray) -> np.ndarray:
+    """The permutation that sorts rows by x, then y, then z, ties kept in input order:
+    ``np.lexsort(points[:, :3].T[::-1])``, several times faster on a scan.
+
+    Only rows that share an x with another row need the other keys, and in a scan they are
+    few, so one sort of x and a lexsort of those rows replace the three-key sort.
+    """
+    xyz = points[:, :3]
+    if not np.isfinite(xyz).all():  # NaN sorts by its own rules: leave it to lexsort
+        return np.lexsort(xyz.T[::-1])
+    order = np.argsort(xyz[:, 0])
+    x = xyz[order, 0]
+    tied = np.flatnonzero(x[1:] == x[:-1])
+    if tied.size:
+        at = np.union1d(tied, tied + 1)  # every position of a run of equal x, in order
+        rows = order[at]
+        sub = xyz[rows]
+        # the row index last: rows equal in x, y and z stay in input order, as lexsort keeps
+        order[at] = rows[np.lexsort((rows, sub[:, 2], sub[:, 1], sub[:, 0]))]
+    return order
+
+
 def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
     """Centroid of the points in each occupied ``voxel``-sized cube."""
     _, inv, counts = np.unique(_voxel_keys(points, voxel), return_inverse=True,

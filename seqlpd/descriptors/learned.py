@@ -175,7 +175,7 @@ class LearnedDescriptor(DescriptorExtractor[LearnedParams]):
 
     def prepare(self, cloud: np.ndarray, index: int = 0) -> np.ndarray:
         """One cloud as the network's ``(num_points, 3 + F)`` float32 input."""
-        from seqlpd.data.submaps import downsample_to, remove_ground
+        from seqlpd.data.submaps import canonical_order, downsample_to, remove_ground
 
         p = self.params
         pts = np.asarray(cloud, dtype=np.float64)[:, :3]
@@ -184,7 +184,7 @@ class LearnedDescriptor(DescriptorExtractor[LearnedParams]):
             # RANSAC and the random fill draw points by index: put them in a canonical order
             # first, and seed every cloud alike, so that the input depends on the cloud alone,
             # not on its point order or its place in a batch.
-            pts = pts[np.lexsort(pts.T[::-1])]
+            pts = pts[canonical_order(pts)]
         if p.remove_ground:
             pts = remove_ground(pts, "ransac", seed=p.seed)
         if pts.shape[0] != n:
