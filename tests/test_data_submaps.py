@@ -102,7 +102,7 @@ def test_canonical_order_is_lexsort(kind: str) -> None:
     np.testing.assert_array_equal(canonical_order(pts), np.lexsort(pts.T[::-1]))
 
 
-@pytest.mark.parametrize("voxel", [0.05, 0.3, 1.0, 2.7, 40.0])
+@pytest.mark.parametrize("voxel", [5e-5, 0.05, 0.3, 1.0, 2.7, 40.0])  # all three key paths
 def test_voxel_count_is_the_size_of_the_downsampled_cloud(voxel: float) -> None:
     # off-grid offsets and negative coordinates, where floor and the bounds could disagree
     pts = np.random.default_rng(5).uniform(-13.3, 7.9, (3000, 3)) + np.array([-100.0, 0.37, 1e3])

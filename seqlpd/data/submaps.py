@@ -97,9 +97,40 @@ def _voxel_keys(points: np.ndarray, voxel: float,
 def voxel_count(points: np.ndarray, voxel: float,
                 bounds: tuple[np.ndarray, np.ndarray] | None = None) -> int:
     """How many points :func:`voxel_downsample` leaves, without computing them."""
-    flat = _voxel_keys(points, voxel, bounds)
-    flat.sort()
-    return int(np.count_nonzero(flat[1:] != flat[:-1])) + min(flat.size, 1)
+    return VoxelCounter(points, bounds).count(voxel)
+
+
+class VoxelCounter:
+    """:func:`voxel_count` of one cloud at many voxel sizes, as :func:`downsample_to`'s
+    search asks it: the coordinates are laid out once, column by column, and each voxel's
+    keys are built in float64, exact while the grid has fewer than 2**53 cells."""
+
+    def __init__(self, points: np.ndarray,
+                 bounds: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        xyz = np.asarray(points, np.float64)[:, :3]
+        self._lo, self._hi = bounds if bounds is not None else (xyz.min(axis=0),
+                                                                xyz.max(axis=0))
+        self._xyz = xyz
+        self._cols = np.ascontiguousarray(xyz.T)
+
+    def count(self, voxel: float) -> int:
+        """Occupied ``voxel``-sized cubes."""
+        first = np.floor(self._lo / voxel)
+        span = np.floor(self._hi / voxel) - first + 1
+        cells = float(np.prod(span))
+        if cells >= 2.0 ** 53:  # float keys would round
+            flat: np.ndarray = _voxel_keys(self._xyz, voxel, (self._lo, self._hi))
+        else:
+            k = np.floor(self._cols / voxel)
+            k -= first[:, None]
+            flat = k[0] * span[1]
+            flat += k[1]
+            flat *= span[2]
+            flat += k[2]
+            if cells <= 8 * flat.size:  # a small grid: count its occupied cells directly
+                return int(np.count_nonzero(np.bincount(flat.astype(np.intp))))
+        flat.sort()
+        return int(np.count_nonzero(flat[1:] != flat[:-1])) + min(flat.size, 1)
 
 
 def canonical_order(points: np.ndarray) -> np.ndarray:
@@ -142,15 +173,15 @@ def downsample_to(points: np.ndarray, n: int = 4096, *, seed: int = 0,
     if pts.shape[0] == 0:
         raise InputError("cannot make a submap from an empty cloud")
     # The search needs only counts; the centroids are computed once, for the voxel chosen.
-    bounds = pts.min(axis=0), pts.max(axis=0)
+    counter = VoxelCounter(pts)
     lo, hi = 0.0, start_voxel
-    while voxel_count(pts, hi, bounds) > n:
+    while counter.count(hi) > n:
         lo, hi = hi, hi * 2.0
     for _ in range(10):  # bisect towards the largest count that still fits
         if lo <= 0.0 or hi - lo < 1e-3:
             break
         mid = 0.5 * (lo + hi)
-        if voxel_count(pts, mid, bounds) <= n:
+        if counter.count(mid) <= n:
             hi = mid
         else:
             lo = mid
