@@ -108,8 +108,9 @@ class VoxelCounter:
     def __init__(self, points: np.ndarray,
                  bounds: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         xyz = np.asarray(points, np.float64)[:, :3]
-        self._lo, self._hi = bounds if bounds is not None else (xyz.min(axis=0),
-                                                                xyz.max(axis=0))
+        lo, hi = bounds if bounds is not None else (xyz.min(axis=0), xyz.max(axis=0))
+        self._lo: np.ndarray = np.asarray(lo, np.float64)
+        self._hi: np.ndarray = np.asarray(hi, np.float64)
         self._xyz = xyz
         self._cols = np.ascontiguousarray(xyz.T)
 
