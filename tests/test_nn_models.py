@@ -85,3 +85,22 @@ def test_untrained_pointnetvlad_tells_clouds_apart_in_eval_mode() -> None:
     assert float(sq.mean()) > 1e-3
     conv = net.mlp2[0]
     assert isinstance(conv, torch.nn.Conv1d) and float(conv.bias.abs().max()) == 0.0
+
+
+def test_pointnetvlad_without_feature_transform_is_the_identity_transform() -> None:
+    """``feature_transform=False`` skips the 64x64 transform: the same network as one whose
+    transform is the identity it starts as, with the same state dict, which trains apart."""
+    from seqlpd.nn.pointnetvlad import PointNetVLAD
+
+    torch.manual_seed(0)
+    full = PointNetVLAD().eval()
+    fixed = PointNetVLAD(feature_transform=False).eval()
+    fixed.load_state_dict(full.state_dict())
+    x = torch.randn(2, 256, 3)
+    with torch.no_grad():
+        torch.testing.assert_close(fixed(x), full(x))
+        moved = full(x)
+        for m in (full, fixed):  # as training moves the T-Net's last layer
+            m.feature_tnet.out.weight.add_(0.05)
+        assert not torch.allclose(full(x), moved)
+        torch.testing.assert_close(fixed(x), moved)

@@ -41,12 +41,21 @@ class PointNetVLAD(nn.Module):
     """3x3 input T-Net, conv 64-64, 64x64 feature T-Net, conv 64-128-1024, NetVLAD-64 to 256.
 
     About 19.78 M parameters at the defaults, almost all in the 65536 x 256 projection.
+
+    ``feature_transform=False`` keeps the 64x64 feature transform at the identity it starts
+    as: the T-Net is still built, so the initialisation and the state dict do not change,
+    but it is skipped. Why one would: trained, the transform swings far from the identity
+    within the first steps and undoes what the untrained features could tell apart
+    (measured in docs/learned.md). LPD-Light's feature T-Net only picks kNN neighbours,
+    indices that pass no gradient, so it never trains there.
     """
 
     architecture = "pointnetvlad"
 
-    def __init__(self, output_dim: int = 256, clusters: int = 64, gating: bool = True) -> None:
+    def __init__(self, output_dim: int = 256, clusters: int = 64, gating: bool = True,
+                 feature_transform: bool = True) -> None:
         super().__init__()
+        self.feature_transform = feature_transform
         self.input_tnet = TNet(3)
         self.mlp1 = point_convs([3, 64, 64])
         self.feature_tnet = TNet(64)
@@ -61,6 +70,7 @@ class PointNetVLAD(nn.Module):
         x = points[..., :3].transpose(1, 2)
         x = torch.bmm(self.input_tnet(x).transpose(1, 2), x)
         x = self.mlp1(x)
-        x = torch.bmm(self.feature_tnet(x).transpose(1, 2), x)
+        if self.feature_transform:
+            x = torch.bmm(self.feature_tnet(x).transpose(1, 2), x)
         x = F.normalize(self.mlp2(x).transpose(1, 2), dim=2)   # per point, contiguous
         return F.normalize(self.vlad(x), dim=1)
