@@ -32,17 +32,10 @@ import _common
 from bench_slam import drive_block, parse_drive_args
 
 
-def kitti_poses(path: Path) -> np.ndarray:
-    """``(N, 4, 4)`` poses from a KITTI pose file."""
-    rows = np.loadtxt(path, ndmin=2).reshape(-1, 3, 4)
-    out = np.tile(np.eye(4), (len(rows), 1, 1))
-    out[:, :3] = rows
-    return out
-
-
 def drive_rows(spec: str, config: str, sigmas: list[float], threads: int) -> list[dict[str, Any]]:
     """One ``seqlpd slam`` run of the drive, its graph re-optimised with each sigma."""
     from seqlpd.config.loader import load_config
+    from seqlpd.data.poses import read_kitti_poses
     from seqlpd.eval.trajectory import ate_by_axis, ate_rmse
     from seqlpd.export import read_closures_csv
     from seqlpd.slam.run import run_slam
@@ -52,7 +45,7 @@ def drive_rows(spec: str, config: str, sigmas: list[float], threads: int) -> lis
     cfg["runtime"] = {"progress": False, "plots": False}
     with tempfile.TemporaryDirectory() as tmp:
         folder, m = run_slam(cfg, None, Path(tmp), level_sigma=None, odometry_threads=threads)
-        odometry = kitti_poses(folder / "poses_odometry.txt")
+        odometry = read_kitti_poses(folder / "poses_odometry.txt")
         closures = [c for c in read_closures_csv(folder / "closures.csv")
                     if c.relative_pose is not None]
     from seqlpd.plugins.registry import build

@@ -11,6 +11,7 @@ import pytest
 
 from seqlpd.core.dataset import Dataset
 from seqlpd.data.submaps import (
+    _voxel_keys,
     canonical_order,
     canonical_yaw,
     cut_scan,
@@ -106,9 +107,9 @@ def test_canonical_order_is_lexsort(kind: str) -> None:
 def test_voxel_count_is_the_size_of_the_downsampled_cloud(voxel: float) -> None:
     # off-grid offsets and negative coordinates, where floor and the bounds could disagree
     pts = np.random.default_rng(5).uniform(-13.3, 7.9, (3000, 3)) + np.array([-100.0, 0.37, 1e3])
-    bounds = pts.min(axis=0), pts.max(axis=0)
     n = voxel_downsample(pts, voxel).shape[0]
-    assert voxel_count(pts, voxel) == voxel_count(pts, voxel, bounds) == n
+    # the count's float keys against the integer keys voxel_downsample groups by
+    assert voxel_count(pts, voxel) == np.unique(_voxel_keys(pts, voxel)).size == n
     assert voxel_count(pts[:1], voxel) == 1
 
 

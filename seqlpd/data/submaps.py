@@ -82,9 +82,9 @@ def remove_ground(points: np.ndarray, method: Ground = "ransac", *, seed: int = 
 def _voxel_keys(points: np.ndarray, voxel: float,
                 bounds: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """One int64 per point naming its ``voxel``-sized cube (np.unique on rows, axis=0, is
-    many times slower than on these). ``bounds``, the points' per-axis minimum and maximum,
-    spares the search that calls this many times their reductions: floor(x / voxel) is
-    monotone in x, so the keys' extremes are those of the bounds."""
+    many times slower than on these). ``bounds``, the points' per-axis minimum and maximum
+    when the caller has them already: floor(x / voxel) is monotone in x, so the keys'
+    extremes are those of the bounds."""
     lo, hi = bounds if bounds is not None else (points[:, :3].min(axis=0),
                                                 points[:, :3].max(axis=0))
     first = np.floor(lo / voxel).astype(np.int64)
@@ -94,10 +94,9 @@ def _voxel_keys(points: np.ndarray, voxel: float,
     return (keys[:, 0] * span[1] + keys[:, 1]) * span[2] + keys[:, 2]
 
 
-def voxel_count(points: np.ndarray, voxel: float,
-                bounds: tuple[np.ndarray, np.ndarray] | None = None) -> int:
+def voxel_count(points: np.ndarray, voxel: float) -> int:
     """How many points :func:`voxel_downsample` leaves, without computing them."""
-    return VoxelCounter(points, bounds).count(voxel)
+    return VoxelCounter(points).count(voxel)
 
 
 class VoxelCounter:
@@ -105,12 +104,10 @@ class VoxelCounter:
     search asks it: the coordinates are laid out once, column by column, and each voxel's
     keys are built in float64, exact while the grid has fewer than 2**53 cells."""
 
-    def __init__(self, points: np.ndarray,
-                 bounds: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    def __init__(self, points: np.ndarray) -> None:
         xyz = np.asarray(points, np.float64)[:, :3]
-        lo, hi = bounds if bounds is not None else (xyz.min(axis=0), xyz.max(axis=0))
-        self._lo: np.ndarray = np.asarray(lo, np.float64)
-        self._hi: np.ndarray = np.asarray(hi, np.float64)
+        self._lo: np.ndarray = xyz.min(axis=0)
+        self._hi: np.ndarray = xyz.max(axis=0)
         self._xyz = xyz
         self._cols = np.ascontiguousarray(xyz.T)
 
