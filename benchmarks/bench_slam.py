@@ -7,7 +7,8 @@ scan, about 3 m apart). KISS-SLAM runs beside it in ``bench_kiss_slam.py`` (its 
     python benchmarks/bench_slam.py --drive kitti00:702:3 --drive kitti08:704:3
 
 ``--odometry-threads 2`` (repeatable) gives KISS-ICP more threads: faster, not reproducible
-bit for bit.
+bit for bit. ``--odometry threads=1,voxel_size=1.5,max_points_per_voxel=10`` (repeatable)
+runs one more odometry variant per drive; its keys are ``run_slam``'s.
 """
 
 from __future__ import annotations
@@ -38,6 +39,21 @@ def drive_block(spec: str) -> dict[str, Any]:
     return block
 
 
+#: ``run_slam``'s odometry settings a variant may set, and their types
+ODOMETRY = {"threads": int, "voxel_size": float, "max_points_per_voxel": int}
+
+
+def odometry_variant(spec: str) -> dict[str, Any]:
+    """``threads=2,voxel_size=1.5`` -> ``{"threads": 2, "voxel_size": 1.5}``."""
+    out: dict[str, Any] = {}
+    for item in spec.split(","):
+        key, eq, value = item.partition("=")
+        if not eq or key not in ODOMETRY:
+            raise ValueError(f"expected KEY=VALUE with KEY in {sorted(ODOMETRY)}, got {item!r}")
+        out[key] = ODOMETRY[key](value)
+    return out
+
+
 def parse_drive_args(ap: argparse.ArgumentParser, argv: list[str] | None
                      ) -> tuple[argparse.Namespace, list[str]]:
     """Add ``--drive``, ``--config``, ``--json`` and ``--setup-only``, parse ``argv``, and
@@ -48,20 +64,32 @@ def parse_drive_args(ap: argparse.ArgumentParser, argv: list[str] | None
     ap.add_argument("--odometry-threads", type=int, action="append", default=None,
                     help="KISS-ICP threads of seqlpd slam; repeat to run each (default 1, "
                     "the reproducible setting)")
+    ap.add_argument("--odometry", action="append", default=None, metavar="KEY=VALUE,...",
+                    help=f"one odometry variant of seqlpd slam (keys: {', '.join(ODOMETRY)}); "
+                    "repeat to run each")
     _common.add_setup_only(ap)
     args = ap.parse_args(argv)
-    args.odometry_threads = args.odometry_threads or [1]
-    if min(args.odometry_threads) < 1:
+    if args.odometry_threads and min(args.odometry_threads) < 1:
         ap.error(f"--odometry-threads must be >= 1, got {args.odometry_threads}")
+    variants = [{"threads": t} for t in args.odometry_threads or []]
+    for spec in args.odometry or []:
+        try:
+            variants.append(odometry_variant(spec))
+        except ValueError as exc:
+            ap.error(f"--odometry {spec!r}: {exc}")
+    args.odometry = variants or [{"threads": 1}]
     drives = args.drive or ["demo:701"]
     for d in drives:
         drive_block(d)
     return args, drives
 
 
-def seqlpd_slam_row(spec: str, config: str, threads: int = 1) -> dict[str, Any]:
-    """``seqlpd slam``'s loop on one drive with ``threads`` odometry threads: ATEs,
-    closures, time per scan (printed too)."""
+def seqlpd_slam_row(spec: str, config: str, odometry: dict[str, Any] | None = None
+                    ) -> dict[str, Any]:
+    """``seqlpd slam``'s loop on one drive with the ``odometry`` settings (default: one
+    thread, KISS-ICP's map): ATEs, closures, time per scan (printed too)."""
+    odometry = {"threads": 1, **(odometry or {})}
+    threads = odometry["threads"]
     from seqlpd.config.loader import load_config
     from seqlpd.slam.run import run_slam
 
@@ -69,14 +97,19 @@ def seqlpd_slam_row(spec: str, config: str, threads: int = 1) -> dict[str, Any]:
     cfg["dataset"] = drive_block(spec)
     cfg["runtime"] = {"progress": False, "plots": False}
     with tempfile.TemporaryDirectory() as tmp:
-        _, m = run_slam(cfg, None, Path(tmp), odometry_threads=threads)
+        _, m = run_slam(cfg, None, Path(tmp), odometry_threads=threads,
+                        voxel_size=odometry.get("voxel_size"),
+                        max_points_per_voxel=odometry.get("max_points_per_voxel", 20))
     ms = m["ms_per_scan"]
-    r = {"drive": spec, "odometry_threads": threads, **{k: m[k] for k in (
+    r = {"drive": spec, "odometry_threads": threads, "odometry": m["odometry"],
+         **{k: m[k] for k in (
         "n_frames", "n_closures", "n_closures_right", "ate_odometry_m", "ate_corrected_m",
         "wall_s", "ate_by_axis_m")}, "ms_per_scan_median": ms["total"]["median"],
         "ms_per_scan_mean": ms["total"]["mean"]}
     axes = r["ate_by_axis_m"]
-    print(f"{spec} ({threads} odometry thread{'s' if threads > 1 else ''}): "
+    o = m["odometry"]
+    print(f"{spec} ({threads} odometry thread{'s' if threads > 1 else ''}, voxel "
+          f"{o['voxel_size_m']:g} m, {o['max_points_per_voxel']} points per voxel): "
           f"{r['n_frames']} scans, ATE KISS-ICP {r['ate_odometry_m']:.2f} m, "
           f"seqlpd slam {r['ate_corrected_m']:.2f} m (planar "
           f"{axes['odometry']['planar']:.2f} -> {axes['corrected']['planar']:.2f} m, "
@@ -95,8 +128,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.setup_only:
         return
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
-    rows = [seqlpd_slam_row(spec, args.config, t) for spec in drives
-            for t in args.odometry_threads]
+    rows = [seqlpd_slam_row(spec, args.config, o) for spec in drives for o in args.odometry]
     out.write_text(json.dumps(rows, indent=2) + "\n")
 
 

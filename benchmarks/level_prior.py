@@ -32,7 +32,8 @@ import _common
 from bench_slam import drive_block, parse_drive_args
 
 
-def drive_rows(spec: str, config: str, sigmas: list[float], threads: int) -> list[dict[str, Any]]:
+def drive_rows(spec: str, config: str, sigmas: list[float],
+               odometry: dict[str, Any]) -> list[dict[str, Any]]:
     """One ``seqlpd slam`` run of the drive, its graph re-optimised with each sigma."""
     from seqlpd.config.loader import load_config
     from seqlpd.data.poses import read_kitti_poses
@@ -44,7 +45,10 @@ def drive_rows(spec: str, config: str, sigmas: list[float], threads: int) -> lis
     cfg["dataset"] = drive_block(spec)
     cfg["runtime"] = {"progress": False, "plots": False}
     with tempfile.TemporaryDirectory() as tmp:
-        folder, m = run_slam(cfg, None, Path(tmp), level_sigma=None, odometry_threads=threads)
+        folder, m = run_slam(cfg, None, Path(tmp), level_sigma=None,
+                             odometry_threads=odometry.get("threads", 1),
+                             voxel_size=odometry.get("voxel_size"),
+                             max_points_per_voxel=odometry.get("max_points_per_voxel", 20))
         odometry = read_kitti_poses(folder / "poses_odometry.txt")
         closures = [c for c in read_closures_csv(folder / "closures.csv")
                     if c.relative_pose is not None]
@@ -118,7 +122,7 @@ def main(argv: list[str] | None = None) -> None:
         return
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
     rows = [r for d in drives for r in drive_rows(d, args.config, args.sigma,
-                                                  args.odometry_threads[0])]
+                                                  args.odometry[0])]
     out.write_text(json.dumps(rows, indent=2) + "\n")
 
 

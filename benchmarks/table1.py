@@ -12,6 +12,10 @@ PointNetVLAD submaps (20 m, every ``--stride`` m). Each drive is split in time i
 run r of every world is pooled into run r's database, so each query competes with all
 held-out worlds' places.
 Learned models resample the submaps to their checkpoint's training size themselves.
+``--unit scan`` makes each place one raw scan instead, prepared once as the pipeline's learned
+descriptors prepare it (ground removed, resampled to 512 points with seed 0); M2DP then sees
+those prepared clouds too, not the raw scans it gets in the pipeline (for that, see
+``configs/ablations/table1_raw_scans.yaml``).
 
     python benchmarks/table1.py [--seeds 300 301 302] [--lpd-light PATH] [--pointnetvlad PATH]
 
@@ -128,9 +132,13 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[300, 301, 302])
     ap.add_argument("--stride", type=float, default=5.0)
-    ap.add_argument("--submap-points", type=int, default=4096,
-                    help="points per held-out submap as cut from the scans (the learned "
-                    "models resample them to their training size)")
+    ap.add_argument("--unit", choices=["submap", "scan"], default="submap",
+                    help="a held-out place is a 20 m submap, or one raw scan prepared as the "
+                    "learned descriptors prepare it in the pipeline (ground removed, resampled "
+                    "with seed 0: seqlpd.data.submaps.scan_cloud)")
+    ap.add_argument("--submap-points", type=int, default=None,
+                    help="points per held-out place (default 4096 for submaps, which the "
+                    "learned models resample to their training size, and 512 for scans)")
     ap.add_argument("--lpd-light", default="auto", help="checkpoint path or 'auto'")
     ap.add_argument("--pointnetvlad", default="auto", help="checkpoint path or 'auto'")
     ap.add_argument("--also", nargs=3, action="append", default=[],
@@ -148,13 +156,15 @@ def main(argv: list[str] | None = None) -> None:
     logging.basicConfig(level=logging.WARNING)
     import torch
 
+    if args.submap_points is None:
+        args.submap_points = 4096 if args.unit == "submap" else 512
     places = sim_places(args.seeds, runs=2, frames=0, num_points=args.submap_points,
-                        route="demo", stride=args.stride)
+                        route="demo", stride=args.stride, unit=args.unit)
     n_db = [int((places.run == r).sum()) for r in (0, 1)]
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
           f"torch {torch.__version__} ({torch.get_num_threads()} threads), load average "
           f"{os.getloadavg()[0]:.1f}")
-    print(f"held-out worlds {args.seeds} (demo route), {len(places)} submaps of "
+    print(f"held-out worlds {args.seeds} (demo route), {len(places)} {args.unit}s of "
           f"{args.submap_points} points every {args.stride:g} m; database sizes per run {n_db} "
           f"-> Recall@1% uses "
           f"{[max(round(n / 100), 1) for n in n_db]} candidates")
@@ -179,7 +189,8 @@ def main(argv: list[str] | None = None) -> None:
     for label, name, params in rows:
         # Learned models resample each submap with a random fill: average over fill seeds,
         # which move single figures by several points.
-        seeds = args.resample_seeds if name != "m2dp" else [0]
+        # Scans come resampled already (seed 0, as the pipeline's descriptors do it).
+        seeds = args.resample_seeds if name != "m2dp" and args.unit == "submap" else [0]
         per_seed = []
         try:
             for seed in seeds:
@@ -195,8 +206,9 @@ def main(argv: list[str] | None = None) -> None:
         results[label] = {**mean, "spread": spread, "per_seed": per_seed,
                           "resample_seeds": seeds, "params": params}
     print()
-    print(f"learned rows: mean over resampling seeds {args.resample_seeds} (Recall@1 range in "
-          f"brackets)")
+    if args.unit == "submap":
+        print(f"learned rows: mean over resampling seeds {args.resample_seeds} (Recall@1 "
+              f"range in brackets)")
     print("| method | Recall@1 | Recall@1% | with sequence matching: Recall@1 | Recall@1% |")
     print("|---|---|---|---|---|")
     for label, r in results.items():
@@ -215,10 +227,11 @@ def main(argv: list[str] | None = None) -> None:
               f"windows, summed over the 2 ordered run pairs")
     if args.json:
         protocol = ("PointNetVLAD protocol (25 m, Recall@1 and @1%), demo route, 2 runs per "
-                    f"world pooled over worlds, {args.submap_points}-point submaps every "
+                    f"world pooled over worlds, {args.submap_points}-point {args.unit}s every "
                     f"{args.stride:g} m; "
                     "sequence: SeqLPD 5-query windows, >3 of 5 correct")
         args.json.write_text(json.dumps({"seeds": args.seeds, "stride": args.stride,
+                                         "unit": args.unit,
                                          "protocol": protocol, "results": results}, indent=2))
 
 

@@ -92,6 +92,24 @@ def test_odometry_threads_must_be_a_positive_integer(threads: object) -> None:
         make_odometry(process=True, threads=threads)
 
 
+@pytest.mark.parametrize(("key", "value", "message"), [
+    ("max_points_per_voxel", 0, "odometry max_points_per_voxel must be an integer >= 1, got 0"),
+    ("max_points_per_voxel", 2.5, "max_points_per_voxel must be an integer >= 1, got 2.5"),
+    ("voxel_size", 0.0, "odometry voxel_size must be > 0 metres"),
+    ("voxel_size", -1.0, "got -1.0")])
+def test_odometry_map_settings_are_checked(key: str, value: object, message: str) -> None:
+    with pytest.raises(InputError, match=message):
+        make_odometry(process=True, **{key: value})
+
+
+def test_a_coarser_map_still_registers_the_motion() -> None:
+    scans = _scans()
+    fine = _poses(make_odometry(process=False), scans)
+    coarse = _poses(make_odometry(process=True, voxel_size=1.5, max_points_per_voxel=10), scans)
+    assert not np.array_equal(coarse, fine)  # the settings reach KISS-ICP
+    np.testing.assert_allclose(coarse[:, :3, 3], fine[:, :3, 3], atol=0.05)
+
+
 def test_more_odometry_threads_register_the_same_motion() -> None:
     """Two threads sum in a timing-dependent order, so equality is to rounding, not bits."""
     scans = _scans()

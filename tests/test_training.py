@@ -149,10 +149,17 @@ def test_time_limit_stops_after_the_epoch(tmp_path: Path) -> None:
     assert res.history[0]["steps"] == 2 and res.history[0]["step_s"] > 0
 
 
-def test_sim_places_are_cut_once_and_cached(tmp_path: Path,
+@pytest.fixture(scope="module")
+def sim_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One cache folder for the module's tests, so that the tiny drive is simulated once."""
+    return tmp_path_factory.mktemp("sim-cache")
+
+
+def test_sim_places_are_cut_once_and_cached(sim_cache: Path,
                                             monkeypatch: pytest.MonkeyPatch) -> None:
     from seqlpd.training import data
 
+    tmp_path = sim_cache
     monkeypatch.setenv("SEQLPD_CACHE", str(tmp_path))
     first = data.sim_places([1], frames=24, num_points=64, stride=2.0)
     assert first.clouds.shape[1:] == (64, 3) and len(first) >= 2
@@ -166,6 +173,64 @@ def test_sim_places_are_cut_once_and_cached(tmp_path: Path,
     again = data.sim_places([1], frames=24, num_points=64, stride=2.0)
     np.testing.assert_array_equal(again.clouds, first.clouds)
     np.testing.assert_array_equal(again.positions, first.positions)
+
+
+def test_scan_places_are_the_descriptors_own_clouds(sim_cache: Path,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """A scan training set holds, per place, exactly the cloud the learned descriptor
+    prepares from that raw scan at run time, so the network trains on what it is fed."""
+    from seqlpd.data.kitti import KittiOdometry
+    from seqlpd.descriptors.learned import network_input
+    from seqlpd.plugins.registry import build
+    from seqlpd.sim import cached_sequence
+    from seqlpd.training import data
+
+    tmp_path = sim_cache
+    monkeypatch.setenv("SEQLPD_CACHE", str(tmp_path))
+    places = data.sim_places([1], frames=24, num_points=64, stride=3.0, unit="scan")
+    assert places.clouds.shape[1:] == (64, 3) and len(places) >= 4
+    assert set(places.run.tolist()) == {0, 1} and np.all(np.diff(places.run) >= 0)
+    steps = np.linalg.norm(np.diff(places.positions, axis=0), axis=1)
+    assert steps.min() >= 3.0 - 1e-6, "places must lie at least a stride apart"
+    cache = list(tmp_path.glob("*/scans-n64-s3-*.npz"))
+    assert len(cache) == 1
+    picks = np.load(cache[0])["centre"]
+
+    ds = KittiOdometry(path=str(cached_sequence(seed=1, frames=24, route="procedural")))
+    d = build("descriptor", "lpd_light", weights=None, num_points=64, remove_ground=True,
+              canonical_yaw=True, output_dim=16)
+    for k in (0, len(picks) - 1):
+        want = d.prepare(ds[int(picks[k])].points)
+        got = network_input(places.clouds[k].astype(np.float64), d.features, canonical=True)
+        np.testing.assert_allclose(got, want, atol=1e-5)
+
+    with pytest.raises(Exception, match="unknown place unit 'scans'"):
+        data.sim_places([1], frames=24, num_points=64, unit="scans")
+
+
+def test_init_weights_start_from_a_checkpoint_and_must_fit(tmp_path: Path) -> None:
+    first = train(parse_train_config({**TINY, "out": str(tmp_path / "a"),
+                                      "validate_every": 0}))
+    assert first.last is not None
+    cfg = parse_train_config({**TINY, "out": str(tmp_path / "b"), "epochs": 1,
+                              "steps_per_epoch": 1, "init_weights": str(first.last)})
+    res = train(cfg)
+    # Validation before the first step sees the loaded network, not a random one.
+    from seqlpd.nn.checkpoint import load_checkpoint
+    from seqlpd.training.trainer import embed, load_places, network_inputs, recall_on
+
+    model = load_checkpoint(first.last, architecture="lpd_light").model()
+    val = load_places(cfg.data, cfg.data.val_seeds)
+    want = recall_on(val, embed(model, network_inputs(val, "lpd_light"), torch.device("cpu")))
+    assert res.untrained == want
+    wrong = parse_train_config({**TINY, "out": str(tmp_path / "c"), "init_weights":
+                                str(first.last), "model": {"output_dim": 8, "clusters": 4}})
+    with pytest.raises(ConfigError, match="init_weights"):
+        train(wrong)
+    toy_scans = parse_train_config({**TINY, "out": str(tmp_path / "d"),
+                                    "data": {**TINY["data"], "unit": "scan"}})
+    with pytest.raises(ConfigError, match="source: sim"):
+        train(toy_scans)
 
 
 def test_ship_weights_refuses_no_gain_and_auto_picks_up(tmp_path: Path,

@@ -25,6 +25,12 @@ def slam_cmd(
     odometry_threads: int = typer.Option(
         1, "--odometry-threads", min=1, help="KISS-ICP registration threads; above 1 is "
         "faster but not reproducible bit for bit (its parallel sums follow thread timing)"),
+    voxel_size: float | None = typer.Option(
+        None, "--voxel-size", min=0.01, help="odometry: KISS-ICP's map voxel, "
+        "metres (default max-range / 100, KISS-ICP's rule)"),
+    max_points_per_voxel: int = typer.Option(
+        20, "--max-points-per-voxel", min=1, help="odometry: points KISS-ICP keeps per map "
+        "voxel (fewer register faster)"),
     level_sigma: float = typer.Option(
         LEVEL_SIGMA, "--level-sigma", min=0.0, help="radians: pose-graph prior that the "
         "sensor's up axis stays near the first scan's, as on a ground vehicle; 0 turns it "
@@ -36,7 +42,9 @@ def slam_cmd(
 
     folder, m = run_slam(config, data, out, frames=frames, max_range=max_range,
                           odometry_process=odometry_process,
-                          odometry_threads=odometry_threads, level_sigma=level_sigma or None)
+                          odometry_threads=odometry_threads, voxel_size=voxel_size,
+                          max_points_per_voxel=max_points_per_voxel,
+                          level_sigma=level_sigma or None)
     ate = ""
     if "ate_corrected_m" in m:
         ate = (f"; ATE odometry {m['ate_odometry_m']:.2f} m, corrected "

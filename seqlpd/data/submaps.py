@@ -1,4 +1,5 @@
-"""Fixed-size clouds for descriptors: single scans cut to N points, and PointNetVLAD submaps.
+"""Fixed-size clouds for descriptors: single scans cut or prepared to N points, and
+PointNetVLAD submaps.
 
 Both are deterministic by seed and stream over a dataset: the submap builder holds only
 the scans of the current ~20 m window.
@@ -189,6 +190,27 @@ def downsample_to(points: np.ndarray, n: int = 4096, *, seed: int = 0,
         fill = pts[rng.choice(pts.shape[0], n - best.shape[0], replace=pts.shape[0] < n)]
         best = np.concatenate([best, fill])
     return best
+
+
+def scan_cloud(points: np.ndarray, n: int | None, *, ground: bool, seed: int = 0) -> np.ndarray:
+    """A raw scan as a learned descriptor's ``(n, 3)`` cloud: ground removed (RANSAC) if
+    ``ground``, then resampled to ``n`` points (``None``: not resampled).
+
+    The learned descriptors (:meth:`seqlpd.descriptors.learned.LearnedDescriptor.prepare`)
+    and the scan training sets (:func:`seqlpd.training.data.sim_places`) both call this, so
+    a network trains on the clouds the pipeline feeds it.
+    """
+    pts = np.asarray(points, dtype=np.float64)[:, :3]
+    if ground or (n is not None and pts.shape[0] != n):
+        # RANSAC and the random fill draw points by index: a canonical order first, and one
+        # seed for every cloud, make the result depend on the cloud alone, not on its point
+        # order or its place in a batch.
+        pts = pts[canonical_order(pts)]
+    if ground:
+        pts = remove_ground(pts, "ransac", seed=seed)
+    if n is not None and pts.shape[0] != n:
+        pts = downsample_to(pts, n, seed=seed)
+    return pts
 
 
 def normalise(points: np.ndarray, mean_radius: float = 0.5) -> np.ndarray:

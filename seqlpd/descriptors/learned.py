@@ -175,23 +175,14 @@ class LearnedDescriptor(DescriptorExtractor[LearnedParams]):
 
     def prepare(self, cloud: np.ndarray, index: int = 0) -> np.ndarray:
         """One cloud as the network's ``(num_points, 3 + F)`` float32 input."""
-        from seqlpd.data.submaps import canonical_order, downsample_to, remove_ground
+        from seqlpd.data.submaps import scan_cloud
 
         p = self.params
-        pts = np.asarray(cloud, dtype=np.float64)[:, :3]
         n = self.input_points
-        if p.remove_ground or pts.shape[0] != n:
-            # RANSAC and the random fill draw points by index: put them in a canonical order
-            # first, and seed every cloud alike, so that the input depends on the cloud alone,
-            # not on its point order or its place in a batch.
-            pts = pts[canonical_order(pts)]
-        if p.remove_ground:
-            pts = remove_ground(pts, "ransac", seed=p.seed)
+        pts = scan_cloud(cloud, n if p.resample else None, ground=p.remove_ground, seed=p.seed)
         if pts.shape[0] != n:
-            if not p.resample:
-                raise InputError(f"{self.name}: cloud {index} has {pts.shape[0]} points, the "
-                                 f"network takes {n}; set resample: true or cut it first")
-            pts = downsample_to(pts, n, seed=p.seed)
+            raise InputError(f"{self.name}: cloud {index} has {pts.shape[0]} points, the "
+                             f"network takes {n}; set resample: true or cut it first")
         return network_input(pts, self.features, canonical=self._canonical,
                              normalise_cloud=p.normalise)
 

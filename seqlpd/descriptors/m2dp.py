@@ -40,6 +40,15 @@ not change) serves the nearest-neighbour coarse step. Mirror-image frames are no
 no revisit turns a scene into its mirror image, and each extra variant is one more chance for
 a wrong place to match.
 
+``sign_rule="matlab_match"`` keeps MATLAB's signs and adds the same half turn about axis 3 as
+a second variant. Under MATLAB's rule a scan of the same place taken facing the other way
+has its horizontal axes 1 and 2 negated (their largest components lie in x-y and flip with
+the sensor), which is that half turn, so the first variant serves same-direction revisits
+exactly as MATLAB's rule does and the turned one serves reverse revisits. ``turn_penalty`` is
+added to the distance through the turned variant: it keeps a wrong place seen half a turn
+round from outbidding the plain match, which is what costs ``match`` same-direction
+revisits.
+
 Speed: there is no Python loop over points. Points go through in blocks of ``_BLOCK``
 points, projected onto all planes with one matrix product per axis. Bin indices are computed
 in float32, in work arrays reused from block to block, and counted with one ``np.bincount``
@@ -56,7 +65,7 @@ from __future__ import annotations
 from typing import ClassVar, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from seqlpd.core.component import Params as ComponentParams
 from seqlpd.core.descriptor import DescriptorExtractor
@@ -64,7 +73,9 @@ from seqlpd.descriptors.scaling import unit_scaled
 from seqlpd.descriptors.threads import single_threaded_blas
 from seqlpd.errors import InputError
 
-SignRule = Literal["matlab", "skew", "match"]
+SignRule = Literal["matlab", "skew", "match", "matlab_match"]
+#: the rules whose descriptors hold sign variants resolved at match time
+VARIANT_RULES = ("match", "matlab_match")
 #: With ``sign_rule="match"``: the signs applied to PCA axes 1 and 2, in descriptor order.
 MATCH_FLIPS = ((1.0, 1.0), (-1.0, -1.0))
 
@@ -254,7 +265,7 @@ def signature_matrix(points: np.ndarray, p: int = 4, q: int = 16, t: int = 16, l
                      flips: tuple[float, float] = (1.0, 1.0)) -> np.ndarray:
     """The ``(p*q, t*l)`` M2DP signature matrix of one ``(N, >=3)`` cloud (counts / N);
     ``flips`` multiplies PCA axes 1 and 2 after the sign rule (``"match"``: the skew rule's
-    axes 1 and 3 and the right-handed axis 2)."""
+    axes 1 and 3 and the right-handed axis 2; ``"matlab_match"``: MATLAB's axes)."""
     # Tiny (denormal) or huge coordinates: rescaled exactly, before and after centring.
     xyz = unit_scaled(np.asarray(points, dtype=np.float64)[:, :3])
     centred = unit_scaled(xyz - xyz.mean(axis=0))
@@ -262,7 +273,8 @@ def signature_matrix(points: np.ndarray, p: int = 4, q: int = 16, t: int = 16, l
     if not max_rho > 0.0:
         raise InputError(f"m2dp: all {len(xyz)} points of the cloud coincide; "
                          f"M2DP needs a cloud with spatial extent")
-    axes = pca_axes(centred, "skew" if sign_rule == "match" else sign_rule)
+    base = {"match": "skew", "matlab_match": "matlab"}.get(sign_rule, sign_rule)
+    axes = pca_axes(centred, base)  # type: ignore[arg-type]
     if sign_rule == "match":
         axes[:, 1] = np.cross(axes[:, 2], axes[:, 0])
     axes = axes * np.array([flips[0], flips[1], 1.0])
@@ -318,7 +330,20 @@ class M2DPParams(ComponentParams):
         "matlab", description="PCA axis signs: 'matlab' (the paper's code), 'skew' "
                               "(third-moment signs, rotation-invariant; beyond the paper) or "
                               "'match' (both right-handed frames kept, resolved by the "
-                              "distance at match time; 2x the length and describe time)")
+                              "distance at match time; 2x the length and describe time) or "
+                              "'matlab_match' (MATLAB's frame and its half turn about axis 3, "
+                              "resolved at match time; 2x too)")
+    turn_penalty: float = Field(
+        0.0, ge=0.0, description="sign_rule 'matlab_match': added to the distance through "
+        "the half-turned variant, so that the plain (same-direction) match wins ties")
+
+    @model_validator(mode="after")
+    def _penalty_needs_matlab_match(self) -> M2DPParams:
+        if self.turn_penalty and self.sign_rule != "matlab_match":
+            raise ValueError(f"turn_penalty {self.turn_penalty:g} applies to sign_rule "
+                             f"'matlab_match' only (got sign_rule '{self.sign_rule}'); "
+                             f"drop it or set sign_rule: matlab_match")
+        return self
 
 
 class M2DP(DescriptorExtractor[M2DPParams]):
@@ -336,13 +361,13 @@ class M2DP(DescriptorExtractor[M2DPParams]):
 
     @property
     def dim(self) -> int:
-        """:attr:`base_dim`, or twice it with ``sign_rule="match"``."""
+        """:attr:`base_dim`, or twice it with a variant rule (``match``, ``matlab_match``)."""
         return self.base_dim * self.variants
 
     @property
     def variants(self) -> int:
-        """Sign variants per descriptor: 2 with ``sign_rule="match"``, else 1."""
-        return len(MATCH_FLIPS) if self.params.sign_rule == "match" else 1
+        """Sign variants per descriptor: 2 with a variant rule, else 1."""
+        return len(MATCH_FLIPS) if self.params.sign_rule in VARIANT_RULES else 1
 
     def signature(self, cloud: np.ndarray, flips: tuple[float, float] = (1.0, 1.0)
                   ) -> np.ndarray:
@@ -363,9 +388,9 @@ class M2DP(DescriptorExtractor[M2DPParams]):
         return desc.reshape(len(clouds), self.dim)
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """``(M, dim) x (L, dim) -> (M, L)``: L2, or with ``sign_rule="match"`` the smallest
-        L2 distance from the first variant of one descriptor to any variant of the other
-        (both ways round, so it is symmetric)."""
+        """``(M, dim) x (L, dim) -> (M, L)``: L2, or with a variant rule the smallest L2
+        distance from the first variant of one descriptor to any variant of the other (both
+        ways round, so it is symmetric), ``turn_penalty`` added through a turned variant."""
         a = np.asarray(a, dtype=np.float64)
         b = np.asarray(b, dtype=np.float64)
         if self.variants == 1:
@@ -373,23 +398,24 @@ class M2DP(DescriptorExtractor[M2DPParams]):
         d, v = self.base_dim, self.variants
         av, bv = a.reshape(len(a), v, d), b.reshape(len(b), v, d)
         best = super().distance(av[:, 0], bv[:, 0])
+        penalty = self.params.turn_penalty
         for k in range(1, v):
-            best = np.minimum(best, super().distance(av[:, 0], bv[:, k]))
-            best = np.minimum(best, super().distance(av[:, k], bv[:, 0]))
+            best = np.minimum(best, super().distance(av[:, 0], bv[:, k]) + penalty)
+            best = np.minimum(best, super().distance(av[:, k], bv[:, 0]) + penalty)
         return best
 
     @property
     def has_own_distance(self) -> bool:
-        """True with ``sign_rule="match"``: matchers must take the sign-free distance."""
+        """True with a variant rule: matchers must take the sign-free distance."""
         return self.variants > 1
 
     def key(self, descriptors: np.ndarray) -> np.ndarray:
-        """The mean of the sign variants (``sign_rule="match"``): the same for two scans of
+        """The mean of the sign variants (with a variant rule): the same for two scans of
         one place whichever way they faced; else the descriptor itself."""
         x = np.asarray(descriptors, dtype=np.float32)
         return x if self.variants == 1 else x.reshape(len(x), self.variants, -1).mean(axis=1)
 
     @property
     def has_key(self) -> bool:
-        """True with ``sign_rule="match"``."""
+        """True with a variant rule."""
         return self.variants > 1

@@ -20,10 +20,17 @@ class KissOdometry:
     threshold), one :meth:`register` call per scan."""
 
     def __init__(self, *, max_range: float = 100.0, min_range: float = 0.0,
-                 voxel_size: float | None = None, deskew: bool = False,
-                 threads: int = 1) -> None:
+                 voxel_size: float | None = None, max_points_per_voxel: int = 20,
+                 deskew: bool = False, threads: int = 1) -> None:
         if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
             raise InputError(f"odometry threads must be an integer >= 1, got {threads!r}")
+        if (isinstance(max_points_per_voxel, bool) or not isinstance(max_points_per_voxel, int)
+                or max_points_per_voxel < 1):
+            raise InputError(f"odometry max_points_per_voxel must be an integer >= 1, got "
+                             f"{max_points_per_voxel!r}")
+        if voxel_size is not None and not voxel_size > 0:
+            raise InputError(f"odometry voxel_size must be > 0 metres (or None for "
+                             f"max_range / 100), got {voxel_size!r}")
         try:
             from kiss_icp.config.parser import KISSConfig
             from kiss_icp.kiss_icp import KissICP
@@ -33,7 +40,8 @@ class KissOdometry:
         cfg = KISSConfig(data={"max_range": max_range, "min_range": min_range,
                                "deskew": deskew},
                          registration={"max_num_threads": threads},
-                         mapping={"voxel_size": voxel_size or max_range / 100.0})
+                         mapping={"voxel_size": voxel_size or max_range / 100.0,
+                                  "max_points_per_voxel": max_points_per_voxel})
         self._icp: Any = KissICP(cfg)
 
     def register(self, points: np.ndarray) -> np.ndarray:

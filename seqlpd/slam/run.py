@@ -93,13 +93,16 @@ def feed(dataset: Any, odometry: Odometry, det: LoopDetector, graph: PoseGraph,
 def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
              frames: int | None = None, max_range: float = 100.0,
              odometry_process: bool = True, odometry_threads: int = 1,
+             voxel_size: float | None = None, max_points_per_voxel: int = 20,
              level_sigma: float | None = LEVEL_SIGMA) -> tuple[Path, dict[str, Any]]:
     """Run the SLAM loop over a dataset; write trajectories, closures, graph and metrics.
 
     ``odometry_process`` runs KISS-ICP in a child process beside the detector (the poses
     are the same either way). ``odometry_threads`` above 1 lets KISS-ICP's registration use
     that many threads: faster, but its poses then vary in the last bits from run to run,
-    so the run is no longer reproducible bit for bit. ``level_sigma`` (radians) is the pose
+    so the run is no longer reproducible bit for bit. ``voxel_size`` (metres; None:
+    ``max_range / 100``, KISS-ICP's rule) and ``max_points_per_voxel`` size KISS-ICP's local
+    map: larger voxels or fewer points register faster. ``level_sigma`` (radians) is the pose
     graph's prior that the sensor's up axis stays near the first scan's, as on a ground
     vehicle (:class:`~seqlpd.slam.pose_graph.PoseGraphParams`); None turns it off.
     """
@@ -119,6 +122,7 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
         logger.warning("odometry on %d threads: KISS-ICP's parallel sums depend on thread "
                        "timing, so two runs can differ", odometry_threads)
     odometry = make_odometry(process=odometry_process, max_range=max_range,
+                             voxel_size=voxel_size, max_points_per_voxel=max_points_per_voxel,
                              threads=odometry_threads)
     folder = RunFolder(out, cfg.name + "_slam")
     try:
@@ -133,6 +137,8 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
         metrics = slam_metrics(dataset, graph, closures, ms, wall, cfg.evaluation,
                                overlapped={"odometry_compute": compute})
         metrics["odometry"] = {"registration": "kiss-icp", "max_range_m": max_range,
+                               "voxel_size_m": voxel_size or max_range / 100.0,
+                               "max_points_per_voxel": max_points_per_voxel,
                                "threads": odometry_threads, "process": odometry_process,
                                "reproducible": odometry_threads == 1}
         metrics["pose_graph"] = graph.params.model_dump()

@@ -16,6 +16,14 @@ class _Strict(NoBoolNumbers):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+class TrajectoryDrive(_Strict):
+    """A simulated drive along a KITTI trajectory (a poses file), in a world of ``seed``."""
+
+    seed: int
+    trajectory: str = Field(description="KITTI poses file, e.g. "
+                            "../shared/data/kitti_poses/05.txt")
+
+
 class DataConfig(_Strict):
     """Where the places come from; train and validation worlds must not share seeds."""
 
@@ -28,7 +36,14 @@ class DataConfig(_Strict):
                         "for the demo route)")
     route: Literal["procedural", "demo"] = Field("procedural", description="sim: the route; "
                                                  "'demo' loops back in both directions")
-    stride: float = Field(10.0, gt=0, description="sim: metres between submaps")
+    train_trajectories: list[TrajectoryDrive] = Field(
+        default_factory=list, description="sim: more training drives, along KITTI "
+        "trajectories (validation stays on val_seeds)")
+    unit: Literal["submap", "scan"] = Field("submap", description="sim: a place is a 20 m "
+                                            "PointNetVLAD submap, or one raw scan prepared "
+                                            "as the pipeline prepares it (ground removed, "
+                                            "resampled to num_points)")
+    stride: float = Field(10.0, gt=0, description="sim: metres between places")
     num_points: int = Field(4096, ge=32)
     canonical_yaw: bool = Field(False, description="turn every cloud to its canonical "
                                 "heading (seqlpd.data.submaps.canonical_yaw) before the "
@@ -78,6 +93,9 @@ class TrainConfig(_Strict):
     negatives: int = Field(18, ge=1)
     hard_negatives: int = Field(0, ge=0, description="of the negatives, mined from cached "
                                 "embeddings refreshed every epoch")
+    init_weights: str | None = Field(None, description="start from these weights instead "
+                                     "of a random network: a shipped name (seqlpd/assets/"
+                                     "weights/manifest.json) or a checkpoint path")
     queries_per_step: int = Field(1, ge=1)
     freeze_bn: bool = Field(False, description="keep every BatchNorm layer on its running "
                             "statistics while training (only its scale and shift learn): "

@@ -7,7 +7,8 @@ Two sources:
     directly, no ray casting): fast enough for tests and CPU smoke training.
 ``sim``
     Cached drives of :mod:`seqlpd.sim` (KITTI layout), read with the KITTI reader and cut
-    into PointNetVLAD submaps; each drive is split in time into runs.
+    into PointNetVLAD submaps or single scans prepared as the pipeline prepares them; each
+    drive is split in time into runs.
 
 Worlds are placed 100 km apart, so that places of different worlds are always negatives.
 """
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import logging
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,6 +32,8 @@ logger = logging.getLogger(__name__)
 WORLD_SPACING = 100_000.0
 #: bump when the cached submaps would change
 SUBMAP_CACHE_VERSION = 1
+#: bump when the cached prepared scans would change
+SCAN_CACHE_VERSION = 1
 
 
 @dataclass
@@ -126,31 +130,77 @@ def toy_places(seeds: list[int], *, runs: int = 2, places: int = 40, stride: flo
 
 
 def sim_places(seeds: list[int], *, runs: int = 2, frames: int = 300, num_points: int = 4096,
-               route: str = "procedural", sensor: str = "vlp16",
-               stride: float = 10.0) -> PlaceSet:
-    """Drives of :mod:`seqlpd.sim` (cached), cut into PointNetVLAD submaps (20 m, every
-    ``stride`` metres, ground removed, ``num_points`` points).
+               route: str = "procedural", sensor: str = "vlp16", stride: float = 10.0,
+               unit: str = "submap", trajectories: Sequence[tuple[int, str]] = ()) -> PlaceSet:
+    """Drives of :mod:`seqlpd.sim` (cached), cut into places every ``stride`` metres.
 
-    One drive per world seed; its frames are split in time into ``runs`` equal parts, so
-    that run ``r`` revisits what earlier runs saw wherever the route loops back (the
-    ``demo`` route always does, in both directions). The submaps of each drive are cached
-    beside it (``submaps-*.npz``), because cutting them (one RANSAC ground fit per scan)
-    costs more than a short training run's data loading should.
+    ``unit`` ``submap``: PointNetVLAD submaps (20 m, ground removed, ``num_points`` points,
+    normalised). ``scan``: single raw scans prepared as a learned descriptor prepares them
+    at run time (:func:`seqlpd.data.submaps.scan_cloud`: ground removed, resampled with seed
+    0, in metres), so a network trains on what the pipeline feeds it.
+
+    One drive per world seed on ``route``, then one per ``(seed, trajectory file)`` in
+    ``trajectories`` (the simulator along a KITTI trajectory). Each drive's frames are split
+    in time into ``runs`` equal parts, so that run ``r`` revisits what earlier runs saw
+    wherever the route loops back. The places of each drive are cached beside it
+    (``submaps-*.npz``, ``scans-*.npz``), because cutting them (one RANSAC ground fit per
+    scan) costs more than a short training run's data loading should.
     """
     from seqlpd.sim import cached_sequence
 
+    if unit not in ("submap", "scan"):
+        raise DataError(f"unknown place unit {unit!r}; expected 'submap' or 'scan'")
+    drives = [cached_sequence(seed=seed, frames=frames, route=route, sensor=sensor)
+              for seed in seeds]
+    # route "demo" as the sim dataset passes it by default, so that a drive along a
+    # trajectory shares its cache with `dataset: {type: sim, params: {trajectory: ...}}`.
+    drives += [cached_sequence(seed=seed, frames=frames, route="demo", trajectory=traj,
+                               sensor=sensor) for seed, traj in trajectories]
+    names = [str(s) for s in seeds] + [f"{s} along {t}" for s, t in trajectories]
     clouds, pos, run_id, world_id = [], [], [], []
-    for w, seed in enumerate(seeds):
-        path = cached_sequence(seed=seed, frames=frames, route=route, sensor=sensor)
-        pts, xy, centre, n_frames = _drive_submaps(path, num_points, stride, seed)
+    for w, (path, name) in enumerate(zip(drives, names, strict=True)):
+        cut = _drive_submaps if unit == "submap" else _drive_scans
+        pts, xy, centre, n_frames = cut(path, num_points, stride, int(name.split()[0]))
         clouds.append(pts)
         pos.append(xy + np.array([w * WORLD_SPACING, 0.0]))
         run_id.append(np.minimum(centre * runs // n_frames, runs - 1))
         world_id.append(np.full(len(xy), w))
     if sum(len(c) for c in clouds) == 0:
-        raise DataError(f"simulated worlds {seeds} gave no submaps; simulate more frames")
+        raise DataError(f"simulated worlds {names} gave no places; simulate more frames")
     return PlaceSet(np.concatenate(clouds).astype(np.float32), np.concatenate(pos),
                     np.concatenate(run_id), np.concatenate(world_id))
+
+
+def _drive_scans(path: Path, num_points: int, stride: float,
+                 seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """``(clouds, xy, frames, frame count)``: one prepared scan every ``stride`` metres."""
+    from seqlpd.data.kitti import KittiOdometry
+    from seqlpd.data.submaps import scan_cloud
+
+    cache = path / f"scans-n{num_points}-s{stride:g}-v{SCAN_CACHE_VERSION}.npz"
+    if cache.is_file():
+        z = np.load(cache)
+        return z["clouds"], z["xy"], z["centre"], int(z["n_frames"])
+    ds = KittiOdometry(path=str(path))
+    poses = ds.poses
+    if poses is None:
+        raise DataError(f"{path}: a scan training set needs the drive's poses")
+    step = np.linalg.norm(np.diff(poses[:, :3, 3], axis=0), axis=1)
+    travelled = np.r_[0.0, np.cumsum(step)]
+    picks, next_at = [], 0.0
+    for i, t in enumerate(travelled):
+        if t + 1e-9 >= next_at:
+            picks.append(i)
+            next_at = t + stride
+    clouds = np.stack([scan_cloud(ds[i].points, num_points, ground=True, seed=0)
+                       for i in picks]).astype(np.float32)
+    xy = poses[picks, :2, 3]
+    centre = np.asarray(picks, dtype=np.int64)
+    tmp = cache.with_name(cache.name + ".tmp.npz")
+    np.savez(tmp, clouds=clouds, xy=xy, centre=centre, n_frames=len(ds))
+    os.replace(tmp, cache)   # atomic: a concurrent reader never sees half a file
+    logger.info("prepared %d scans of %s into %s", len(picks), path.name, cache.name)
+    return clouds, xy, centre, len(ds)
 
 
 def _drive_submaps(path: Path, num_points: int, stride: float,

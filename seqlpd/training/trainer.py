@@ -56,12 +56,32 @@ def pick_device(want: str) -> torch.device:
     return torch.device("cuda" if want != "cpu" and torch.cuda.is_available() else "cpu")
 
 
-def load_places(d: DataConfig, seeds: list[int]) -> PlaceSet:
-    """Build the places of ``seeds`` from the configured source."""
+def load_places(d: DataConfig, seeds: list[int], *, training: bool = False) -> PlaceSet:
+    """Build the places of ``seeds`` (and, for ``training``, of ``d.train_trajectories``)
+    from the configured source."""
     if d.source == "toy":
+        if d.unit != "submap" or d.train_trajectories:
+            raise ConfigError("the toy source makes submaps of its own worlds only; "
+                              "data.unit 'scan' and data.train_trajectories need source: sim",
+                              key="data.source")
         return toy_places(seeds, runs=d.runs, places=d.places, num_points=d.num_points)
+    trajectories = [(t.seed, t.trajectory) for t in d.train_trajectories] if training else []
     return sim_places(seeds, runs=d.runs, frames=d.frames, num_points=d.num_points,
-                      route=d.route, stride=d.stride)
+                      route=d.route, stride=d.stride, unit=d.unit, trajectories=trajectories)
+
+
+def initial_weights(cfg: TrainConfig) -> dict[str, torch.Tensor]:
+    """The state dict ``cfg.init_weights`` names, checked against the configured model."""
+    from seqlpd.descriptors.learned import resolve_weights
+
+    assert cfg.init_weights is not None
+    path = resolve_weights(cfg.init_weights, cfg.architecture)
+    ck = load_checkpoint(path, architecture=cfg.architecture)
+    if ck.arch_params != dict(cfg.model):
+        raise ConfigError(f"{path} was trained with model {ck.arch_params}, this run "
+                          f"configures {dict(cfg.model)}; make them equal",
+                          key="init_weights")
+    return ck.model().state_dict()
 
 
 def network_inputs(places: PlaceSet, architecture: str, canonical: bool = False) -> np.ndarray:
@@ -105,6 +125,9 @@ def train(cfg: TrainConfig, *, resume: bool = False,
     opt = torch.optim.Adam(model.parameters(), lr=cfg.optim.lr)
     result, start = TrainResult(), 0
     last = out / "last.pt"
+    if cfg.init_weights is not None and not resume:
+        model.load_state_dict(initial_weights(cfg))
+        logger.info("starting from the weights %s", cfg.init_weights)
     if resume:
         ck = load_checkpoint(last, architecture=cfg.architecture)
         model.load_state_dict(ck.state_dict)
@@ -116,7 +139,7 @@ def train(cfg: TrainConfig, *, resume: bool = False,
         logger.info("resumed %s at epoch %d", last, start)
 
     t0 = time.perf_counter()
-    train_set = load_places(cfg.data, cfg.data.train_seeds)
+    train_set = load_places(cfg.data, cfg.data.train_seeds, training=True)
     train_in = network_inputs(train_set, cfg.architecture, cfg.data.canonical_yaw)
     val_set = val_in = None
     if cfg.validate_every:
