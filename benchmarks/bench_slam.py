@@ -7,7 +7,7 @@ scan, about 3 m apart). KISS-SLAM runs beside it in ``bench_kiss_slam.py`` (its 
     python benchmarks/bench_slam.py --drive kitti00:702:3 --drive kitti08:704:3
 
 ``--odometry-threads 2`` (repeatable) gives KISS-ICP more threads: faster, not reproducible
-bit for bit. ``--odometry threads=1,voxel_size=1.5,max_points_per_voxel=10`` (repeatable)
+bit for bit. ``--odometry threads=1,voxel_size=1,max_points_per_voxel=20`` (repeatable)
 runs one more odometry variant per drive; its keys are ``run_slam``'s.
 """
 
@@ -98,8 +98,8 @@ def seqlpd_slam_row(spec: str, config: str, odometry: dict[str, Any] | None = No
     cfg["runtime"] = {"progress": False, "plots": False}
     with tempfile.TemporaryDirectory() as tmp:
         _, m = run_slam(cfg, None, Path(tmp), odometry_threads=threads,
-                        voxel_size=odometry.get("voxel_size"),
-                        max_points_per_voxel=odometry.get("max_points_per_voxel", 20))
+                        **{k: odometry[k] for k in ("voxel_size", "max_points_per_voxel")
+                           if k in odometry})
     ms = m["ms_per_scan"]
     r = {"drive": spec, "odometry_threads": threads, "odometry": m["odometry"],
          **{k: m[k] for k in (

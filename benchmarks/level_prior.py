@@ -47,8 +47,8 @@ def drive_rows(spec: str, config: str, sigmas: list[float],
     with tempfile.TemporaryDirectory() as tmp:
         folder, m = run_slam(cfg, None, Path(tmp), level_sigma=None,
                              odometry_threads=odometry.get("threads", 1),
-                             voxel_size=odometry.get("voxel_size"),
-                             max_points_per_voxel=odometry.get("max_points_per_voxel", 20))
+                             **{k: odometry[k] for k in ("voxel_size", "max_points_per_voxel")
+                                if k in odometry})
         odometry = read_kitti_poses(folder / "poses_odometry.txt")
         closures = [c for c in read_closures_csv(folder / "closures.csv")
                     if c.relative_pose is not None]

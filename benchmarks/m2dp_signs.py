@@ -3,10 +3,7 @@ resolved at match time (``sign_rule: match``), each single-frame and with sequen
 scored over the same-direction and the reverse loop queries separately.
 
     python benchmarks/m2dp_signs.py --drive demo:7
-    python benchmarks/m2dp_signs.py --drive demo:5 --rules matlab_match --turn-penalty 0 0.02
-
-``matlab_match`` (MATLAB's signs plus the half-turned variant) runs once per
-``--turn-penalty``; its descriptors are computed once, since the penalty is a distance term.
+    python benchmarks/m2dp_signs.py --drive demo:7 --rules matlab skew match matlab_match
 """
 
 from __future__ import annotations
@@ -41,12 +38,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--drive", action="append", default=None, help="NAME:SEED (repeatable)")
     ap.add_argument("--rules", nargs="+", choices=RULES, default=list(RULES))
     ap.add_argument("--json", type=Path, default=None)
-    ap.add_argument("--turn-penalty", type=float, nargs="+", default=[0.0],
-                    help="turn_penalty values for the matlab_match rows")
     _common.add_setup_only(ap)
     args = ap.parse_args(argv)
-    if min(args.turn_penalty) < 0:
-        ap.error(f"--turn-penalty must be >= 0, got {args.turn_penalty}")
     drives = args.drive or ["demo:7"]
     for d in drives:
         parse_drive(d)
@@ -61,23 +54,16 @@ def main(argv: list[str] | None = None) -> None:
     rows: list[dict[str, Any]] = []
     for spec in drives:
         ds = build_block("dataset", parse_drive(spec))
-        variants = [({"sign_rule": r}, r) for r in args.rules if r != "matlab_match"]
-        if "matlab_match" in args.rules:
-            variants += [({"sign_rule": "matlab_match", "turn_penalty": t},
-                          f"matlab_match({t:g})") for t in args.turn_penalty]
-        cache: dict[str, Any] = {}
-        for params, rule in variants:
+        for rule in args.rules:
+            desc = None
             for mname, blocks in MATCHERS.items():
                 _, cfg = load_config("m2dp_single_frame.yaml")
                 cfg.update(blocks, clusterer=None,
-                           descriptor={"type": "m2dp", "params": params},
+                           descriptor={"type": "m2dp", "params": {"sign_rule": rule}},
                            runtime={"progress": False, "plots": False})
                 pipe = Pipeline(assemble(cfg))
                 t0 = time.perf_counter()
-                key = params["sign_rule"]
-                if key not in cache:
-                    cache[key] = pipe.describe(ds)
-                desc = cache[key]
+                desc = pipe.describe(ds) if desc is None else desc
                 m = pipe.run(ds, descriptors=desc).metrics
                 row = {"drive": spec, "sign_rule": rule, "matcher": mname,
                        "max_f1": m["max_f1"], "recall_at_100_precision":
@@ -85,7 +71,7 @@ def main(argv: list[str] | None = None) -> None:
                        "seconds": time.perf_counter() - t0}
                 rows.append(row)
                 bd = m["by_direction"]
-                print(f"{spec:10s} {rule:18s} {mname:12s} all {m['max_f1']:.3f}/"
+                print(f"{spec:10s} {rule:12s} {mname:12s} all {m['max_f1']:.3f}/"
                       f"{m['recall_at_100_precision']:.3f}  same "
                       f"{bd['same']['max_f1']:.3f}/{bd['same']['recall_at_100_precision']:.3f} "
                       f"(n={bd['same']['n_loop_queries']})  reverse "

@@ -10,7 +10,6 @@ import pytest
 
 from seqlpd.descriptors.m2dp import M2DP
 from seqlpd.descriptors.scancontext import ScanContext
-from seqlpd.errors import ConfigError
 from seqlpd.matching.nearest import KeyIndex, nearest_candidates
 from seqlpd.online import LoopDetector
 from seqlpd.pipeline import Pipeline
@@ -87,24 +86,22 @@ def test_m2dp_matlab_match_keeps_matlab_for_same_direction_and_turns_for_reverse
     again = cloud + np.float32([0.5, -0.3, 0.0])
     back = turned(cloud, 180.0) + np.float32([0.5, -0.3, 0.0])
     matlab = M2DP(sign_rule="matlab")
-    m = M2DP(sign_rule="matlab_match", turn_penalty=0.03)
+    m = M2DP(sign_rule="matlab_match")
     a, s, b, c = m.describe([cloud, again, back, scene(4)])
     # The first variant is MATLAB's descriptor, so same-direction distances are MATLAB's.
     ma, ms = matlab.describe([cloud, again])
     np.testing.assert_allclose(a[:192], ma, atol=1e-6)
     assert m.distance(a[None], s[None])[0, 0] == pytest.approx(
         matlab.distance(ma[None], ms[None])[0, 0], abs=1e-6)
-    # A reverse revisit matches through the turned variant, at the penalty.
-    assert m.distance(a[None], b[None])[0, 0] == pytest.approx(0.03, abs=1e-4)
-    assert M2DP(sign_rule="matlab_match").distance(a[None], b[None])[0, 0] < 1e-4
+    # A reverse revisit matches through the turned variant; MATLAB's rule alone misses it.
+    assert m.distance(a[None], b[None])[0, 0] < 1e-4
+    mb = matlab.describe([back])[0]
+    assert np.linalg.norm(ma - mb) > 0.05
     assert m.distance(a[None], c[None])[0, 0] > 0.05
     np.testing.assert_allclose(m.key(a[None]), m.key(b[None]), atol=1e-5)
     d = m.distance(np.stack([a, c]), np.stack([b, c, a]))
     np.testing.assert_allclose(d, m.distance(np.stack([b, c, a]), np.stack([a, c])).T,
                                atol=1e-12)
-    with pytest.raises(ConfigError, match="turn_penalty 0.1 applies to sign_rule "
-                                          "'matlab_match' only"):
-        M2DP(sign_rule="match", turn_penalty=0.1)
 
 
 CFG: dict[str, Any] = {

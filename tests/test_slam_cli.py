@@ -47,3 +47,7 @@ def test_the_cli_level_prior_is_the_library_default() -> None:
     from seqlpd.slam.pose_graph import LEVEL_SIGMA
 
     assert slam.LEVEL_SIGMA == LEVEL_SIGMA
+    from seqlpd.slam.kiss import SLAM_MAX_POINTS_PER_VOXEL, SLAM_VOXEL_SIZE
+
+    assert (slam.VOXEL_SIZE, slam.MAX_POINTS_PER_VOXEL) == (SLAM_VOXEL_SIZE,
+                                                           SLAM_MAX_POINTS_PER_VOXEL)

@@ -9,6 +9,10 @@ import typer
 #: seqlpd.slam.pose_graph.LEVEL_SIGMA, spelled out so that the CLI starts without pydantic and
 #: NumPy (tests/test_slam_cli.py holds the two equal)
 LEVEL_SIGMA = 0.05
+#: seqlpd.slam.kiss.SLAM_VOXEL_SIZE and SLAM_MAX_POINTS_PER_VOXEL, spelled out for the same
+#: reason (the same test holds them equal)
+VOXEL_SIZE = 1.5
+MAX_POINTS_PER_VOXEL = 10
 
 
 def slam_cmd(
@@ -25,12 +29,12 @@ def slam_cmd(
     odometry_threads: int = typer.Option(
         1, "--odometry-threads", min=1, help="KISS-ICP registration threads; above 1 is "
         "faster but not reproducible bit for bit (its parallel sums follow thread timing)"),
-    voxel_size: float | None = typer.Option(
-        None, "--voxel-size", min=0.01, help="odometry: KISS-ICP's map voxel, "
-        "metres (default max-range / 100, KISS-ICP's rule)"),
+    voxel_size: float = typer.Option(
+        VOXEL_SIZE, "--voxel-size", min=0.01, help="odometry: KISS-ICP's map voxel, metres "
+        "(KISS-ICP's own default is max-range / 100)"),
     max_points_per_voxel: int = typer.Option(
-        20, "--max-points-per-voxel", min=1, help="odometry: points KISS-ICP keeps per map "
-        "voxel (fewer register faster)"),
+        MAX_POINTS_PER_VOXEL, "--max-points-per-voxel", min=1, help="odometry: points "
+        "KISS-ICP keeps per map voxel (its own default is 20; fewer register faster)"),
     level_sigma: float = typer.Option(
         LEVEL_SIGMA, "--level-sigma", min=0.0, help="radians: pose-graph prior that the "
         "sensor's up axis stays near the first scan's, as on a ground vehicle; 0 turns it "

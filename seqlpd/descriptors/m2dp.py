@@ -44,10 +44,7 @@ a wrong place to match.
 a second variant. Under MATLAB's rule a scan of the same place taken facing the other way
 has its horizontal axes 1 and 2 negated (their largest components lie in x-y and flip with
 the sensor), which is that half turn, so the first variant serves same-direction revisits
-exactly as MATLAB's rule does and the turned one serves reverse revisits. ``turn_penalty`` is
-added to the distance through the turned variant: it keeps a wrong place seen half a turn
-round from outbidding the plain match, which is what costs ``match`` same-direction
-revisits.
+as MATLAB's rule does and the turned one serves reverse revisits.
 
 Speed: there is no Python loop over points. Points go through in blocks of ``_BLOCK``
 points, projected onto all planes with one matrix product per axis. Bin indices are computed
@@ -65,7 +62,7 @@ from __future__ import annotations
 from typing import ClassVar, Literal
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field
 
 from seqlpd.core.component import Params as ComponentParams
 from seqlpd.core.descriptor import DescriptorExtractor
@@ -333,17 +330,6 @@ class M2DPParams(ComponentParams):
                               "distance at match time; 2x the length and describe time) or "
                               "'matlab_match' (MATLAB's frame and its half turn about axis 3, "
                               "resolved at match time; 2x too)")
-    turn_penalty: float = Field(
-        0.0, ge=0.0, description="sign_rule 'matlab_match': added to the distance through "
-        "the half-turned variant, so that the plain (same-direction) match wins ties")
-
-    @model_validator(mode="after")
-    def _penalty_needs_matlab_match(self) -> M2DPParams:
-        if self.turn_penalty and self.sign_rule != "matlab_match":
-            raise ValueError(f"turn_penalty {self.turn_penalty:g} applies to sign_rule "
-                             f"'matlab_match' only (got sign_rule '{self.sign_rule}'); "
-                             f"drop it or set sign_rule: matlab_match")
-        return self
 
 
 class M2DP(DescriptorExtractor[M2DPParams]):
@@ -390,7 +376,7 @@ class M2DP(DescriptorExtractor[M2DPParams]):
     def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """``(M, dim) x (L, dim) -> (M, L)``: L2, or with a variant rule the smallest L2
         distance from the first variant of one descriptor to any variant of the other (both
-        ways round, so it is symmetric), ``turn_penalty`` added through a turned variant."""
+        ways round, so it is symmetric)."""
         a = np.asarray(a, dtype=np.float64)
         b = np.asarray(b, dtype=np.float64)
         if self.variants == 1:
@@ -398,10 +384,9 @@ class M2DP(DescriptorExtractor[M2DPParams]):
         d, v = self.base_dim, self.variants
         av, bv = a.reshape(len(a), v, d), b.reshape(len(b), v, d)
         best = super().distance(av[:, 0], bv[:, 0])
-        penalty = self.params.turn_penalty
         for k in range(1, v):
-            best = np.minimum(best, super().distance(av[:, 0], bv[:, k]) + penalty)
-            best = np.minimum(best, super().distance(av[:, k], bv[:, 0]) + penalty)
+            best = np.minimum(best, super().distance(av[:, 0], bv[:, k]))
+            best = np.minimum(best, super().distance(av[:, k], bv[:, 0]))
         return best
 
     @property

@@ -14,6 +14,12 @@ import numpy as np
 
 from seqlpd.errors import InputError
 
+#: ``seqlpd slam``'s KISS-ICP map, chosen on the tuning drives kitti05:11 and kitti08:21 at
+#: 3 m per frame (docs/slam.md): 1.5 m voxels of at most 10 points register in about half the
+#: time of KISS-ICP's default map (1 m, 20 points), with the same closures and no worse ATE
+SLAM_VOXEL_SIZE = 1.5
+SLAM_MAX_POINTS_PER_VOXEL = 10
+
 
 class KissOdometry:
     """Sensor poses from KISS-ICP (point-to-point ICP against a voxel map, adaptive

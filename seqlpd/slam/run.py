@@ -23,6 +23,7 @@ from seqlpd.errors import ConfigError
 from seqlpd.online.detector import LoopDetector
 from seqlpd.online.params import OnlineClosure
 from seqlpd.run_folder import RunFolder, check_results_root
+from seqlpd.slam.kiss import SLAM_MAX_POINTS_PER_VOXEL, SLAM_VOXEL_SIZE
 from seqlpd.slam.odometry import Odometry, make_odometry
 from seqlpd.slam.pose_graph import LEVEL_SIGMA, PoseGraph
 
@@ -93,7 +94,8 @@ def feed(dataset: Any, odometry: Odometry, det: LoopDetector, graph: PoseGraph,
 def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
              frames: int | None = None, max_range: float = 100.0,
              odometry_process: bool = True, odometry_threads: int = 1,
-             voxel_size: float | None = None, max_points_per_voxel: int = 20,
+             voxel_size: float | None = SLAM_VOXEL_SIZE,
+             max_points_per_voxel: int = SLAM_MAX_POINTS_PER_VOXEL,
              level_sigma: float | None = LEVEL_SIGMA) -> tuple[Path, dict[str, Any]]:
     """Run the SLAM loop over a dataset; write trajectories, closures, graph and metrics.
 
@@ -102,7 +104,9 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
     that many threads: faster, but its poses then vary in the last bits from run to run,
     so the run is no longer reproducible bit for bit. ``voxel_size`` (metres; None:
     ``max_range / 100``, KISS-ICP's rule) and ``max_points_per_voxel`` size KISS-ICP's local
-    map: larger voxels or fewer points register faster. ``level_sigma`` (radians) is the pose
+    map: larger voxels or fewer points register faster (the defaults,
+    :data:`~seqlpd.slam.kiss.SLAM_VOXEL_SIZE` and ``SLAM_MAX_POINTS_PER_VOXEL``, were chosen
+    on the tuning drives). ``level_sigma`` (radians) is the pose
     graph's prior that the sensor's up axis stays near the first scan's, as on a ground
     vehicle (:class:`~seqlpd.slam.pose_graph.PoseGraphParams`); None turns it off.
     """
