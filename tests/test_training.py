@@ -266,3 +266,12 @@ def test_ship_weights_refuses_no_gain_and_auto_picks_up(tmp_path: Path,
     (dest / "lpd_light.pt").write_bytes(b"tampered")
     with pytest.raises(DataError, match="sha256"):
         build("descriptor", "lpd_light", output_dim=16).describe([np.ones((100, 3))])
+
+
+@pytest.mark.parametrize("path", sorted((Path(__file__).resolve().parents[1] / "configs" /
+                                         "train").glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_shipped_training_config_validates(path: Path) -> None:
+    from seqlpd.training.config import load_train_config
+
+    cfg = load_train_config(path)
+    assert cfg.out.startswith("runs/") and cfg.data.train_seeds

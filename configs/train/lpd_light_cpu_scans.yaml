@@ -7,9 +7,12 @@
 # trajectory (seed 11). Worlds 202-203 pick the best epoch; demo worlds 300-302 and 701,
 # and the drives along KITTI 00 and 08 (seeds 702, 704), stay unseen for the benchmarks.
 # Tuple, loss and hard negatives as in lpd_light_cpu_canonical.yaml; lr 1e-4 (fine-tuning).
+# Run configs/train/lpd_light_cpu_canonical.yaml first: its best checkpoint is the start here. (The
+# shipped run started from that checkpoint as it shipped before, in fp16: sha256 c0fedf41...,
+# `git show 8643957:seqlpd/assets/weights/lpd_light.pt`.)
 architecture: lpd_light
 model: {output_dim: 256}
-init_weights: lpd_light
+init_weights: runs/lpd_light_cpu_canonical/best.pt
 data:
   source: sim
   route: demo

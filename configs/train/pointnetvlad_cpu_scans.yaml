@@ -3,9 +3,12 @@
 # as the pipeline feeds them, with the data of lpd_light_cpu_scans.yaml (one scan every 2 m,
 # ground removed and resampled by seqlpd.data.submaps.scan_cloud, canonical heading; the
 # demo route in 12 worlds plus a world along KITTI 05). lr 5e-5 as its submap recipe.
+# Run configs/train/pointnetvlad_cpu_no_ftnet.yaml first: its best checkpoint is the start here.
+# (The shipped run started from that checkpoint as it shipped before, in fp16: sha256
+# bc526faa..., `git show 8643957:seqlpd/assets/weights/pointnetvlad.pt`.)
 architecture: pointnetvlad
 model: {output_dim: 256, feature_transform: false}
-init_weights: pointnetvlad
+init_weights: runs/pointnetvlad_cpu_no_ftnet/best.pt
 data:
   source: sim
   route: demo
