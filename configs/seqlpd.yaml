@@ -2,12 +2,11 @@
 # coarse-to-fine search and SeqSLAM sequence matching, on the built-in simulated drive.
 #
 # weights: auto takes the shipped LPD-Light (seqlpd/assets/weights/manifest.json): a REDUCED
-# CPU RECIPE, not the paper's (docs/learned.md), trained on 512-point ground-free submaps
-# turned to a canonical heading; the descriptor reads the point count and the heading rule
-# from the checkpoint. Raw scans have their ground plane removed first (remove_ground), as
-# the training submaps were. On this drive (seed 7, one of its training worlds) it gives max
-# F1 0.706, on the held-out world 300 0.654, below M2DP's 0.848 there (configs/m2dp.yaml):
-# the model was trained on 20 m submaps, not single scans, so m2dp.yaml stays the default.
+# CPU RECIPE, not the paper's (docs/learned.md), trained on single raw scans prepared as this
+# descriptor prepares them (ground removed, 512 points, canonical heading); the descriptor
+# reads the point count and the heading rule from the checkpoint. On this drive (seed 7, one
+# of its training worlds) it gives max F1 0.661, on the held-out world 300 0.612, below
+# M2DP's 0.848 there (configs/m2dp.yaml), so m2dp.yaml and demo.yaml stay ahead of it.
 # Matcher and search settings are those of configs/m2dp.yaml.
 name: seqlpd_lpd_light
 dataset:
