@@ -40,11 +40,9 @@ not change) serves the nearest-neighbour coarse step. Mirror-image frames are no
 no revisit turns a scene into its mirror image, and each extra variant is one more chance for
 a wrong place to match.
 
-``sign_rule="matlab_match"`` keeps MATLAB's signs and adds the same half turn about axis 3 as
-a second variant. Under MATLAB's rule a scan of the same place taken facing the other way
-has its horizontal axes 1 and 2 negated (their largest components lie in x-y and flip with
-the sensor), which is that half turn, so the first variant serves same-direction revisits
-as MATLAB's rule does and the turned one serves reverse revisits.
+``sign_rule="matlab_match"``: MATLAB's frame and the same half turn, which is what MATLAB's
+rule gives a scan taken facing the other way (its horizontal axes 1 and 2 turn with the
+sensor); the distance and key are those of ``match``.
 
 Speed: there is no Python loop over points. Points go through in blocks of ``_BLOCK``
 points, projected onto all planes with one matrix product per axis. Bin indices are computed
@@ -71,8 +69,7 @@ from seqlpd.descriptors.threads import single_threaded_blas
 from seqlpd.errors import InputError
 
 SignRule = Literal["matlab", "skew", "match", "matlab_match"]
-#: the rules whose descriptors hold sign variants resolved at match time
-VARIANT_RULES = ("match", "matlab_match")
+VARIANT_RULES = ("match", "matlab_match")  # two frames each, resolved at match time
 #: With ``sign_rule="match"``: the signs applied to PCA axes 1 and 2, in descriptor order.
 MATCH_FLIPS = ((1.0, 1.0), (-1.0, -1.0))
 
@@ -324,12 +321,10 @@ class M2DPParams(ComponentParams):
     l: int = Field(8, ge=1, le=32,  # noqa: E741
                    description="radius bins; edges are squares of linspace(0, sqrt(max_rho))")
     sign_rule: SignRule = Field(
-        "matlab", description="PCA axis signs: 'matlab' (the paper's code), 'skew' "
-                              "(third-moment signs, rotation-invariant; beyond the paper) or "
-                              "'match' (both right-handed frames kept, resolved by the "
-                              "distance at match time; 2x the length and describe time) or "
-                              "'matlab_match' (MATLAB's frame and its half turn about axis 3, "
-                              "resolved at match time; 2x too)")
+        "matlab", description="PCA axis signs: 'matlab' (the paper's code), 'skew' (third-"
+        "moment signs, rotation-invariant), or resolved at match time from two frames (2x the "
+        "length and describe time): 'match' (the skew frame and its half turn about axis 3) "
+        "or 'matlab_match' (MATLAB's frame and its half turn)")
 
 
 class M2DP(DescriptorExtractor[M2DPParams]):
@@ -355,8 +350,7 @@ class M2DP(DescriptorExtractor[M2DPParams]):
         """Sign variants per descriptor: 2 with a variant rule, else 1."""
         return len(MATCH_FLIPS) if self.params.sign_rule in VARIANT_RULES else 1
 
-    def signature(self, cloud: np.ndarray, flips: tuple[float, float] = (1.0, 1.0)
-                  ) -> np.ndarray:
+    def signature(self, cloud: np.ndarray, flips: tuple[float, float] = (1.0, 1.0)) -> np.ndarray:
         """The signature matrix ``A`` of one cloud, for inspection."""
         prm = self.params
         return signature_matrix(cloud, prm.p, prm.q, prm.t, prm.l, prm.sign_rule, flips)
