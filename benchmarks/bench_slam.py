@@ -54,6 +54,12 @@ def odometry_variant(spec: str) -> dict[str, Any]:
     return out
 
 
+def map_settings(odometry: dict[str, Any]) -> dict[str, Any]:
+    """The KISS-ICP map settings a variant sets, as ``run_slam`` keywords (the rest keep
+    ``run_slam``'s defaults)."""
+    return {k: odometry[k] for k in ("voxel_size", "max_points_per_voxel") if k in odometry}
+
+
 def parse_drive_args(ap: argparse.ArgumentParser, argv: list[str] | None
                      ) -> tuple[argparse.Namespace, list[str]]:
     """Add ``--drive``, ``--config``, ``--json`` and ``--setup-only``, parse ``argv``, and
@@ -97,9 +103,7 @@ def seqlpd_slam_row(spec: str, config: str, odometry: dict[str, Any] | None = No
     cfg["dataset"] = drive_block(spec)
     cfg["runtime"] = {"progress": False, "plots": False}
     with tempfile.TemporaryDirectory() as tmp:
-        _, m = run_slam(cfg, None, Path(tmp), odometry_threads=threads,
-                        **{k: odometry[k] for k in ("voxel_size", "max_points_per_voxel")
-                           if k in odometry})
+        _, m = run_slam(cfg, None, Path(tmp), odometry_threads=threads, **map_settings(odometry))
     ms = m["ms_per_scan"]
     r = {"drive": spec, "odometry_threads": threads, "odometry": m["odometry"],
          **{k: m[k] for k in (

@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import _common
-from bench_slam import drive_block, parse_drive_args
+from bench_slam import drive_block, map_settings, parse_drive_args
 
 
 def drive_rows(spec: str, config: str, sigmas: list[float],
@@ -47,8 +47,7 @@ def drive_rows(spec: str, config: str, sigmas: list[float],
     with tempfile.TemporaryDirectory() as tmp:
         folder, m = run_slam(cfg, None, Path(tmp), level_sigma=None,
                              odometry_threads=odometry.get("threads", 1),
-                             **{k: odometry[k] for k in ("voxel_size", "max_points_per_voxel")
-                                if k in odometry})
+                             **map_settings(odometry))
         odometry = read_kitti_poses(folder / "poses_odometry.txt")
         closures = [c for c in read_closures_csv(folder / "closures.csv")
                     if c.relative_pose is not None]

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import logging
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -150,37 +150,54 @@ def sim_places(seeds: list[int], *, runs: int = 2, frames: int = 300, num_points
 
     if unit not in ("submap", "scan"):
         raise DataError(f"unknown place unit {unit!r}; expected 'submap' or 'scan'")
-    drives = [cached_sequence(seed=seed, frames=frames, route=route, sensor=sensor)
+    drives = [(cached_sequence(seed=seed, frames=frames, route=route, sensor=sensor), seed)
               for seed in seeds]
     # route "demo" as the sim dataset passes it by default, so that a drive along a
     # trajectory shares its cache with `dataset: {type: sim, params: {trajectory: ...}}`.
-    drives += [cached_sequence(seed=seed, frames=frames, route="demo", trajectory=traj,
-                               sensor=sensor) for seed, traj in trajectories]
-    names = [str(s) for s in seeds] + [f"{s} along {t}" for s, t in trajectories]
+    drives += [(cached_sequence(seed=seed, frames=frames, route="demo", trajectory=traj,
+                                sensor=sensor), seed) for seed, traj in trajectories]
+    cut = _drive_submaps if unit == "submap" else _drive_scans
     clouds, pos, run_id, world_id = [], [], [], []
-    for w, (path, name) in enumerate(zip(drives, names, strict=True)):
-        cut = _drive_submaps if unit == "submap" else _drive_scans
-        pts, xy, centre, n_frames = cut(path, num_points, stride, int(name.split()[0]))
+    for w, (path, seed) in enumerate(drives):
+        pts, xy, centre, n_frames = cut(path, num_points, stride, seed)
         clouds.append(pts)
         pos.append(xy + np.array([w * WORLD_SPACING, 0.0]))
         run_id.append(np.minimum(centre * runs // n_frames, runs - 1))
         world_id.append(np.full(len(xy), w))
     if sum(len(c) for c in clouds) == 0:
-        raise DataError(f"simulated worlds {names} gave no places; simulate more frames")
+        raise DataError(f"simulated worlds {[p.name for p, _ in drives]} gave no places; "
+                        f"simulate more frames")
     return PlaceSet(np.concatenate(clouds).astype(np.float32), np.concatenate(pos),
                     np.concatenate(run_id), np.concatenate(world_id))
 
 
-def _drive_scans(path: Path, num_points: int, stride: float,
-                 seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """``(clouds, xy, frames, frame count)``: one prepared scan every ``stride`` metres."""
-    from seqlpd.data.kitti import KittiOdometry
-    from seqlpd.data.submaps import scan_cloud
+Places = tuple[np.ndarray, np.ndarray, np.ndarray, int]
 
-    cache = path / f"scans-n{num_points}-s{stride:g}-v{SCAN_CACHE_VERSION}.npz"
+
+def _cached(cache: Path, make: Callable[[], Places]) -> Places:
+    """``(clouds, xy, centre frames, frame count)`` from ``cache``, else built and saved."""
     if cache.is_file():
         z = np.load(cache)
         return z["clouds"], z["xy"], z["centre"], int(z["n_frames"])
+    clouds, xy, centre, n_frames = make()
+    tmp = cache.with_name(cache.name + ".tmp.npz")
+    np.savez(tmp, clouds=clouds, xy=xy, centre=centre, n_frames=n_frames)
+    os.replace(tmp, cache)   # atomic: a concurrent reader never sees half a file
+    logger.info("cut %d places of %s into %s", len(clouds), cache.parent.name, cache.name)
+    return clouds, xy, centre, n_frames
+
+
+def _drive_scans(path: Path, num_points: int, stride: float, seed: int) -> Places:
+    """One prepared scan every ``stride`` metres (``seed`` is unused: every scan is
+    resampled with seed 0, as the pipeline's descriptors do by default)."""
+    cache = path / f"scans-n{num_points}-s{stride:g}-v{SCAN_CACHE_VERSION}.npz"
+    return _cached(cache, lambda: _prepare_scans(path, num_points, stride))
+
+
+def _prepare_scans(path: Path, num_points: int, stride: float) -> Places:
+    from seqlpd.data.kitti import KittiOdometry
+    from seqlpd.data.submaps import scan_cloud
+
     ds = KittiOdometry(path=str(path))
     poses = ds.poses
     if poses is None:
@@ -194,25 +211,19 @@ def _drive_scans(path: Path, num_points: int, stride: float,
             next_at = t + stride
     clouds = np.stack([scan_cloud(ds[i].points, num_points, ground=True, seed=0)
                        for i in picks]).astype(np.float32)
-    xy = poses[picks, :2, 3]
-    centre = np.asarray(picks, dtype=np.int64)
-    tmp = cache.with_name(cache.name + ".tmp.npz")
-    np.savez(tmp, clouds=clouds, xy=xy, centre=centre, n_frames=len(ds))
-    os.replace(tmp, cache)   # atomic: a concurrent reader never sees half a file
-    logger.info("prepared %d scans of %s into %s", len(picks), path.name, cache.name)
-    return clouds, xy, centre, len(ds)
+    return clouds, poses[picks, :2, 3], np.asarray(picks, dtype=np.int64), len(ds)
 
 
-def _drive_submaps(path: Path, num_points: int, stride: float,
-                   seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """``(clouds, xy, centre frames, frame count)`` of one drive, from its cache if built."""
+def _drive_submaps(path: Path, num_points: int, stride: float, seed: int) -> Places:
+    """PointNetVLAD submaps of one drive, from its cache if built."""
+    cache = path / f"submaps-n{num_points}-s{stride:g}-seed{seed}-v{SUBMAP_CACHE_VERSION}.npz"
+    return _cached(cache, lambda: _cut_submaps(path, num_points, stride, seed))
+
+
+def _cut_submaps(path: Path, num_points: int, stride: float, seed: int) -> Places:
     from seqlpd.data.kitti import KittiOdometry
     from seqlpd.data.submaps import pointnetvlad_submaps
 
-    cache = path / f"submaps-n{num_points}-s{stride:g}-seed{seed}-v{SUBMAP_CACHE_VERSION}.npz"
-    if cache.is_file():
-        z = np.load(cache)
-        return z["clouds"], z["xy"], z["centre"], int(z["n_frames"])
     ds = KittiOdometry(path=str(path))
     subs = list(pointnetvlad_submaps(ds, n_points=num_points, stride=stride, seed=seed))
     if not subs:
@@ -220,8 +231,4 @@ def _drive_submaps(path: Path, num_points: int, stride: float,
     clouds = np.stack([s.points for s in subs]).astype(np.float32)
     xy = np.stack([s.pose[:2, 3] for s in subs])
     centre = np.array([s.centre_frame for s in subs], dtype=np.int64)
-    tmp = cache.with_name(cache.name + ".tmp.npz")
-    np.savez(tmp, clouds=clouds, xy=xy, centre=centre, n_frames=len(ds))
-    os.replace(tmp, cache)   # atomic: a concurrent reader never sees half a file
-    logger.info("cut %d submaps of %s into %s", len(subs), path.name, cache.name)
     return clouds, xy, centre, len(ds)
