@@ -136,6 +136,8 @@ def main(argv: list[str] | None = None) -> None:
                     help="a held-out place is a 20 m submap, or one raw scan prepared as the "
                     "learned descriptors prepare it in the pipeline (ground removed, resampled "
                     "with seed 0: seqlpd.data.submaps.scan_cloud)")
+    ap.add_argument("--sensor", choices=["vlp16", "hdl64"], default="vlp16",
+                    help="the simulated LiDAR of the held-out drives")
     ap.add_argument("--submap-points", type=int, default=None,
                     help="points per held-out place (default 4096 for submaps, which the "
                     "learned models resample to their training size, and 512 for scans)")
@@ -159,12 +161,14 @@ def main(argv: list[str] | None = None) -> None:
     if args.submap_points is None:
         args.submap_points = 4096 if args.unit == "submap" else 512
     places = sim_places(args.seeds, runs=2, frames=0, num_points=args.submap_points,
-                        route="demo", stride=args.stride, unit=args.unit)
+                        route="demo", sensors=[args.sensor], stride=args.stride,
+                        unit=args.unit)
     n_db = [int((places.run == r).sum()) for r in (0, 1)]
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
           f"torch {torch.__version__} ({torch.get_num_threads()} threads), load average "
           f"{os.getloadavg()[0]:.1f}")
-    print(f"held-out worlds {args.seeds} (demo route), {len(places)} {args.unit}s of "
+    print(f"held-out worlds {args.seeds} (demo route, {args.sensor}), {len(places)} "
+          f"{args.unit}s of "
           f"{args.submap_points} points every {args.stride:g} m; database sizes per run {n_db} "
           f"-> Recall@1% uses "
           f"{[max(round(n / 100), 1) for n in n_db]} candidates")
@@ -231,7 +235,7 @@ def main(argv: list[str] | None = None) -> None:
                     f"{args.stride:g} m; "
                     "sequence: SeqLPD 5-query windows, >3 of 5 correct")
         args.json.write_text(json.dumps({"seeds": args.seeds, "stride": args.stride,
-                                         "unit": args.unit,
+                                         "unit": args.unit, "sensor": args.sensor,
                                          "protocol": protocol, "results": results}, indent=2))
 
 

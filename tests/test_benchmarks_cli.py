@@ -44,6 +44,7 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
     "verifier_criteria": (["--drive", "demo:1"], [RESULTS]),
     "fig_sim_vs_real": (["--out", "{tmp}/x/fig.png"], ["x"]),
     "table1": (["--json", "{tmp}/x/table1.json"], ["x"]),
+    "input_stats": (["--json", "{tmp}/x/stats.json"], ["x"]),
 }
 
 

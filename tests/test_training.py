@@ -208,6 +208,27 @@ def test_scan_places_are_the_descriptors_own_clouds(sim_cache: Path,
         data.sim_places([1], frames=24, num_points=64, unit="scans")
 
 
+def test_both_sensors_drive_one_world_in_one_place_frame(sim_cache: Path,
+                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    """A world driven with two LiDARs gives each sensor's scans at the same places, in one
+    world: a place seen by the other sensor is a positive, not a negative."""
+    from seqlpd.training import data
+
+    monkeypatch.setenv("SEQLPD_CACHE", str(sim_cache))
+    places = data.sim_places([1], frames=24, num_points=64, stride=3.0, unit="scan",
+                             sensors=["vlp16", "hdl64"])
+    half = len(places) // 2
+    assert len(places) == 2 * half and set(places.world.tolist()) == {0}
+    np.testing.assert_allclose(places.positions[:half], places.positions[half:])
+    assert not np.allclose(places.clouds[:half], places.clouds[half:])
+    tuples = training_tuples(places.positions, 10.0, 50.0)
+    assert half in tuples.positives[0], "the other sensor's scan of a place is its positive"
+    with pytest.raises(Exception, match="sensors is empty"):
+        data.sim_places([1], frames=24, num_points=64, sensors=[])
+    with pytest.raises(ConfigError, match="each sensor once"):
+        parse_train_config({**TINY, "data": {**TINY["data"], "sensors": ["vlp16", "vlp16"]}})
+
+
 def test_init_weights_start_from_a_checkpoint_and_must_fit(tmp_path: Path) -> None:
     first = train(parse_train_config({**TINY, "out": str(tmp_path / "a"),
                                       "validate_every": 0}))

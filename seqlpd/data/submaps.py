@@ -15,6 +15,7 @@ from typing import Literal
 
 import numpy as np
 
+from seqlpd.core.columns import column_bounds
 from seqlpd.core.dataset import Dataset
 from seqlpd.errors import DataError, InputError
 
@@ -86,8 +87,7 @@ def _voxel_keys(points: np.ndarray, voxel: float,
     many times slower than on these). ``bounds``, the points' per-axis minimum and maximum
     when the caller has them already: floor(x / voxel) is monotone in x, so the keys'
     extremes are those of the bounds."""
-    lo, hi = bounds if bounds is not None else (points[:, :3].min(axis=0),
-                                                points[:, :3].max(axis=0))
+    lo, hi = bounds if bounds is not None else column_bounds(points[:, :3])
     first = np.floor(lo / voxel).astype(np.int64)
     span = np.floor(hi / voxel).astype(np.int64) - first + 1
     keys = np.floor(points[:, :3] / voxel).astype(np.int64)
@@ -107,8 +107,7 @@ class VoxelCounter:
 
     def __init__(self, points: np.ndarray) -> None:
         xyz = np.asarray(points, np.float64)[:, :3]
-        self._lo: np.ndarray = xyz.min(axis=0)
-        self._hi: np.ndarray = xyz.max(axis=0)
+        self._lo, self._hi = column_bounds(xyz)
         self._xyz = xyz
         self._cols = np.ascontiguousarray(xyz.T)
 

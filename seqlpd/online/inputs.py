@@ -42,7 +42,10 @@ def clean_points(points: Any) -> tuple[np.ndarray, int]:
         raise InputError(f"points have shape {arr.shape}; expected (N, 3) or (N, 4)")
     if not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
         raise InputError(f"points have dtype {arr.dtype}; expected real numbers (float32)")
-    ok = np.isfinite(arr[:, :3]).all(axis=1)
+    xyz = arr[:, :3]
+    if np.isfinite(xyz).all():  # the common case, several times faster than a row mask
+        return np.ascontiguousarray(arr, dtype=np.float32), 0
+    ok = np.isfinite(xyz[:, 0]) & np.isfinite(xyz[:, 1]) & np.isfinite(xyz[:, 2])
     n_bad = int((~ok).sum())
     if n_bad:
         logger.warning("dropped %d points with NaN or inf coordinates", n_bad)

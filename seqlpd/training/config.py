@@ -6,10 +6,16 @@ import os
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import ConfigDict, Field, ValidationError
+from pydantic import ConfigDict, Field, ValidationError, field_validator
 
 from seqlpd.core.component import NoBoolNumbers
 from seqlpd.errors import ConfigError
+
+Sensor = Literal["vlp16", "hdl64"]
+
+
+def _vlp16_only() -> list[Sensor]:
+    return ["vlp16"]
 
 
 class _Strict(NoBoolNumbers):
@@ -39,6 +45,10 @@ class DataConfig(_Strict):
     train_trajectories: list[TrajectoryDrive] = Field(
         default_factory=list, description="sim: more training drives, along KITTI "
         "trajectories (validation stays on val_seeds)")
+    sensors: list[Sensor] = Field(
+        default_factory=_vlp16_only, min_length=1, description="sim: each world "
+        "(training and validation) is driven once with each of these LiDARs; the drives of "
+        "one world share its places, so the same place seen by two sensors is a positive")
     unit: Literal["submap", "scan"] = Field("submap", description="sim: a place is a 20 m "
                                             "PointNetVLAD submap, or one raw scan prepared "
                                             "as the pipeline prepares it (ground removed, "
@@ -50,6 +60,14 @@ class DataConfig(_Strict):
                                 "network; a descriptor loading the checkpoint does the same")
     positive_radius: float = 10.0
     negative_radius: float = 50.0
+
+    @field_validator("sensors")
+    @classmethod
+    def _distinct(cls, sensors: list[str]) -> list[str]:
+        if len(set(sensors)) != len(sensors):
+            raise ValueError(f"each sensor once: {sensors} would drive a world twice with the "
+                             f"same LiDAR")
+        return sensors
 
 
 class LossConfig(_Strict):

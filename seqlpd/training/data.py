@@ -20,6 +20,7 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -130,8 +131,9 @@ def toy_places(seeds: list[int], *, runs: int = 2, places: int = 40, stride: flo
 
 
 def sim_places(seeds: list[int], *, runs: int = 2, frames: int = 300, num_points: int = 4096,
-               route: str = "procedural", sensor: str = "vlp16", stride: float = 10.0,
-               unit: str = "submap", trajectories: Sequence[tuple[int, str]] = ()) -> PlaceSet:
+               route: str = "procedural", sensors: Sequence[str] = ("vlp16",),
+               stride: float = 10.0, unit: str = "submap",
+               trajectories: Sequence[tuple[int, str]] = ()) -> PlaceSet:
     """Drives of :mod:`seqlpd.sim` (cached), cut into places every ``stride`` metres.
 
     ``unit`` ``submap``: PointNetVLAD submaps (20 m, ground removed, ``num_points`` points,
@@ -139,8 +141,11 @@ def sim_places(seeds: list[int], *, runs: int = 2, frames: int = 300, num_points
     at run time (:func:`seqlpd.data.submaps.scan_cloud`: ground removed, resampled with seed
     0, in metres), so a network trains on what the pipeline feeds it.
 
-    One drive per world seed on ``route``, then one per ``(seed, trajectory file)`` in
-    ``trajectories`` (the simulator along a KITTI trajectory). Each drive's frames are split
+    One world per seed on ``route``, then one per ``(seed, trajectory file)`` in
+    ``trajectories`` (the simulator along a KITTI trajectory); each world is driven once
+    with each of ``sensors``. The drives of one world share its place frame, so a scan of
+    one sensor is a positive of the other sensor's scans of the same place, never a
+    negative. Each drive's frames are split
     in time into ``runs`` equal parts, so that run ``r`` revisits what earlier runs saw
     wherever the route loops back. The places of each drive are cached beside it
     (``submaps-*.npz``, ``scans-*.npz``), because cutting them (one RANSAC ground fit per
@@ -150,22 +155,24 @@ def sim_places(seeds: list[int], *, runs: int = 2, frames: int = 300, num_points
 
     if unit not in ("submap", "scan"):
         raise DataError(f"unknown place unit {unit!r}; expected 'submap' or 'scan'")
-    drives = [(cached_sequence(seed=seed, frames=frames, route=route, sensor=sensor), seed)
-              for seed in seeds]
+    if not sensors:
+        raise DataError("sensors is empty; name at least one of 'vlp16', 'hdl64'")
     # route "demo" as the sim dataset passes it by default, so that a drive along a
     # trajectory shares its cache with `dataset: {type: sim, params: {trajectory: ...}}`.
-    drives += [(cached_sequence(seed=seed, frames=frames, route="demo", trajectory=traj,
-                                sensor=sensor), seed) for seed, traj in trajectories]
+    worlds: list[dict[str, Any]] = [{"seed": s, "route": route} for s in seeds]
+    worlds += [{"seed": s, "route": "demo", "trajectory": t} for s, t in trajectories]
+    drives = [(cached_sequence(frames=frames, sensor=sensor, **world), int(world["seed"]), w)
+              for w, world in enumerate(worlds) for sensor in sensors]
     cut = _drive_submaps if unit == "submap" else _drive_scans
     clouds, pos, run_id, world_id = [], [], [], []
-    for w, (path, seed) in enumerate(drives):
+    for path, seed, w in drives:
         pts, xy, centre, n_frames = cut(path, num_points, stride, seed)
         clouds.append(pts)
         pos.append(xy + np.array([w * WORLD_SPACING, 0.0]))
         run_id.append(np.minimum(centre * runs // n_frames, runs - 1))
         world_id.append(np.full(len(xy), w))
     if sum(len(c) for c in clouds) == 0:
-        raise DataError(f"simulated worlds {[p.name for p, _ in drives]} gave no places; "
+        raise DataError(f"simulated worlds {[p.name for p, _, _ in drives]} gave no places; "
                         f"simulate more frames")
     return PlaceSet(np.concatenate(clouds).astype(np.float32), np.concatenate(pos),
                     np.concatenate(run_id), np.concatenate(world_id))

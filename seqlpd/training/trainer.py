@@ -67,7 +67,8 @@ def load_places(d: DataConfig, seeds: list[int], *, training: bool = False) -> P
         return toy_places(seeds, runs=d.runs, places=d.places, num_points=d.num_points)
     trajectories = [(t.seed, t.trajectory) for t in d.train_trajectories] if training else []
     return sim_places(seeds, runs=d.runs, frames=d.frames, num_points=d.num_points,
-                      route=d.route, stride=d.stride, unit=d.unit, trajectories=trajectories)
+                      route=d.route, sensors=d.sensors, stride=d.stride, unit=d.unit,
+                      trajectories=trajectories)
 
 
 def initial_weights(cfg: TrainConfig) -> dict[str, torch.Tensor]:
