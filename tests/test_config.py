@@ -32,6 +32,16 @@ def test_builtin_configs_validate() -> None:
         assert resolved["descriptor"]["type"] == cfg.descriptor.type
 
 
+def test_benchmark_configs_validate() -> None:
+    """The configs docs/ cite from benchmarks/configs/ load (they extend the built-ins)."""
+    folder = Path(__file__).resolve().parents[1] / "benchmarks" / "configs"
+    paths = sorted(folder.glob("*.yaml"))
+    assert paths
+    for path in paths:
+        cfg, resolved = load_config(path)
+        assert resolved["name"] == cfg.name
+
+
 def test_extends_overrides_only_what_differs(tmp_path: Path) -> None:
     write(tmp_path, "base.yaml", BASE)
     child = write(tmp_path, "child.yaml", {"extends": "base.yaml", "name": "child",

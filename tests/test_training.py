@@ -229,6 +229,20 @@ def test_both_sensors_drive_one_world_in_one_place_frame(sim_cache: Path,
         parse_train_config({**TINY, "data": {**TINY["data"], "sensors": ["vlp16", "vlp16"]}})
 
 
+def test_a_trajectory_drive_may_name_its_own_sensors(monkeypatch: pytest.MonkeyPatch) -> None:
+    from seqlpd.training import trainer
+
+    seen: dict[str, object] = {}
+    monkeypatch.setattr(trainer, "sim_places", lambda seeds, **kw: seen.update(kw))
+    cfg = parse_train_config({**TINY, "data": {
+        "source": "sim", "unit": "scan", "sensors": ["vlp16", "hdl64"],
+        "train_trajectories": [{"seed": 11, "trajectory": "05.txt", "sensors": ["vlp16"]},
+                               {"seed": 12, "trajectory": "08.txt"}]}})
+    trainer.load_places(cfg.data, [0], training=True)
+    assert seen["sensors"] == ["vlp16", "hdl64"]
+    assert seen["trajectories"] == [(11, "05.txt", ["vlp16"]), (12, "08.txt", None)]
+
+
 def test_init_weights_start_from_a_checkpoint_and_must_fit(tmp_path: Path) -> None:
     first = train(parse_train_config({**TINY, "out": str(tmp_path / "a"),
                                       "validate_every": 0}))

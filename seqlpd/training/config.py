@@ -28,6 +28,8 @@ class TrajectoryDrive(_Strict):
     seed: int
     trajectory: str = Field(description="KITTI poses file, e.g. "
                             "../shared/data/kitti_poses/05.txt")
+    sensors: list[Sensor] | None = Field(None, min_length=1, description="the LiDARs "
+                                         "that drive it (default: data.sensors)")
 
 
 class DataConfig(_Strict):

@@ -133,7 +133,8 @@ def toy_places(seeds: list[int], *, runs: int = 2, places: int = 40, stride: flo
 def sim_places(seeds: list[int], *, runs: int = 2, frames: int = 300, num_points: int = 4096,
                route: str = "procedural", sensors: Sequence[str] = ("vlp16",),
                stride: float = 10.0, unit: str = "submap",
-               trajectories: Sequence[tuple[int, str]] = ()) -> PlaceSet:
+               trajectories: Sequence[tuple[int, str, Sequence[str] | None]] = ()
+               ) -> PlaceSet:
     """Drives of :mod:`seqlpd.sim` (cached), cut into places every ``stride`` metres.
 
     ``unit`` ``submap``: PointNetVLAD submaps (20 m, ground removed, ``num_points`` points,
@@ -141,9 +142,9 @@ def sim_places(seeds: list[int], *, runs: int = 2, frames: int = 300, num_points
     at run time (:func:`seqlpd.data.submaps.scan_cloud`: ground removed, resampled with seed
     0, in metres), so a network trains on what the pipeline feeds it.
 
-    One world per seed on ``route``, then one per ``(seed, trajectory file)`` in
+    One world per seed on ``route``, then one per ``(seed, trajectory file, sensors)`` in
     ``trajectories`` (the simulator along a KITTI trajectory); each world is driven once
-    with each of ``sensors``. The drives of one world share its place frame, so a scan of
+    with each of ``sensors`` (a trajectory's own, unless None). The drives of one world share its place frame, so a scan of
     one sensor is a positive of the other sensor's scans of the same place, never a
     negative. Each drive's frames are split
     in time into ``runs`` equal parts, so that run ``r`` revisits what earlier runs saw
@@ -159,10 +160,12 @@ def sim_places(seeds: list[int], *, runs: int = 2, frames: int = 300, num_points
         raise DataError("sensors is empty; name at least one of 'vlp16', 'hdl64'")
     # route "demo" as the sim dataset passes it by default, so that a drive along a
     # trajectory shares its cache with `dataset: {type: sim, params: {trajectory: ...}}`.
-    worlds: list[dict[str, Any]] = [{"seed": s, "route": route} for s in seeds]
-    worlds += [{"seed": s, "route": "demo", "trajectory": t} for s, t in trajectories]
+    worlds: list[tuple[dict[str, Any], Sequence[str]]] = [
+        ({"seed": s, "route": route}, sensors) for s in seeds]
+    worlds += [({"seed": s, "route": "demo", "trajectory": t}, own or sensors)
+               for s, t, own in trajectories]
     drives = [(cached_sequence(frames=frames, sensor=sensor, **world), int(world["seed"]), w)
-              for w, world in enumerate(worlds) for sensor in sensors]
+              for w, (world, drivers) in enumerate(worlds) for sensor in drivers]
     cut = _drive_submaps if unit == "submap" else _drive_scans
     clouds, pos, run_id, world_id = [], [], [], []
     for path, seed, w in drives:

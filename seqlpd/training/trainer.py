@@ -65,7 +65,8 @@ def load_places(d: DataConfig, seeds: list[int], *, training: bool = False) -> P
                               "data.unit 'scan' and data.train_trajectories need source: sim",
                               key="data.source")
         return toy_places(seeds, runs=d.runs, places=d.places, num_points=d.num_points)
-    trajectories = [(t.seed, t.trajectory) for t in d.train_trajectories] if training else []
+    trajectories = ([(t.seed, t.trajectory, t.sensors) for t in d.train_trajectories]
+                    if training else [])
     return sim_places(seeds, runs=d.runs, frames=d.frames, num_points=d.num_points,
                       route=d.route, sensors=d.sensors, stride=d.stride, unit=d.unit,
                       trajectories=trajectories)
