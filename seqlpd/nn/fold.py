@@ -15,8 +15,8 @@ from torch import nn
 from torch.nn.utils.fusion import fuse_conv_bn_eval, fuse_linear_bn_eval
 
 from seqlpd.errors import InputError
+from seqlpd.nn.graph import EdgeConv
 
-_LAYERS = (nn.Conv1d, nn.Conv2d, nn.Linear)
 _NORMS = (nn.BatchNorm1d, nn.BatchNorm2d)
 
 
@@ -33,8 +33,6 @@ def fold_batchnorm(model: nn.Module) -> nn.Module:
 
 
 def _fold(module: nn.Module) -> None:
-    from seqlpd.nn.graph import EdgeConv
-
     for name, child in module.named_children():
         if isinstance(child, nn.Sequential):
             setattr(module, name, _folded_sequence(child))
@@ -45,38 +43,47 @@ def _fold(module: nn.Module) -> None:
 
 
 def _folded_sequence(seq: nn.Sequential) -> nn.Sequential:
-    items, out, i = list(seq), [], 0
+    items, i = list(seq), 0
+    out: list[nn.Module] = []
     while i < len(items):
         layer = items[i]
         norm = items[i + 1] if i + 1 < len(items) else None
-        if isinstance(layer, _LAYERS) and isinstance(norm, _NORMS) and norm.track_running_stats:
-            fuse = fuse_linear_bn_eval if isinstance(layer, nn.Linear) else fuse_conv_bn_eval
-            out.append(fuse(layer, norm))
-            i += 2
-            continue
+        if isinstance(norm, _NORMS) and norm.track_running_stats:
+            if isinstance(layer, nn.Linear):
+                out.append(fuse_linear_bn_eval(layer, norm))
+                i += 2
+                continue
+            if isinstance(layer, (nn.Conv1d, nn.Conv2d)):
+                out.append(fuse_conv_bn_eval(layer, norm))
+                i += 2
+                continue
         _fold(layer)
         out.append(layer)
         i += 1
     return nn.Sequential(*out)
 
 
-def _fold_edgeconv(edge: nn.Module) -> None:
+def _fold_edgeconv(edge: EdgeConv) -> None:
     """EdgeConv applies ``bn1`` to its first convolution's output (computed from that
     convolution's weight and bias, split per point) and ``bn2`` after ``conv2``."""
+    bn1, bn2 = edge.bn1, edge.bn2
+    if not (isinstance(bn1, nn.BatchNorm2d) and isinstance(bn2, nn.BatchNorm2d)):
+        return  # folded already
     with torch.no_grad():
-        scale, shift = _affine(edge.bn1)
+        scale, shift = _affine(bn1)
         edge.conv1.weight.mul_(scale.view(-1, 1, 1, 1))
         bias = edge.conv1.bias
         assert bias is not None
         bias.mul_(scale).add_(shift)
     edge.bn1 = nn.Identity()
-    edge.conv2 = fuse_conv_bn_eval(edge.conv2, edge.bn2)
+    edge.conv2 = fuse_conv_bn_eval(edge.conv2, bn2)
     edge.bn2 = nn.Identity()
 
 
-def _affine(norm: nn.Module) -> tuple[torch.Tensor, torch.Tensor]:
+def _affine(norm: nn.BatchNorm2d) -> tuple[torch.Tensor, torch.Tensor]:
     """``(scale, shift)`` with ``norm(y) == y * scale + shift`` per channel in eval mode."""
     var, mean = norm.running_var, norm.running_mean
+    assert var is not None and mean is not None
     scale = torch.rsqrt(var + norm.eps)
     if norm.weight is not None:
         scale = scale * norm.weight

@@ -144,9 +144,9 @@ def sim_places(seeds: list[int], *, runs: int = 2, frames: int = 300, num_points
 
     One world per seed on ``route``, then one per ``(seed, trajectory file, sensors)`` in
     ``trajectories`` (the simulator along a KITTI trajectory); each world is driven once
-    with each of ``sensors`` (a trajectory's own, unless None). The drives of one world share its place frame, so a scan of
-    one sensor is a positive of the other sensor's scans of the same place, never a
-    negative. Each drive's frames are split
+    with each of ``sensors`` (a trajectory's own, unless None). The drives of one world share
+    its place frame, so a scan of one sensor is a positive of the other sensor's scans of the
+    same place, never a negative. Each drive's frames are split
     in time into ``runs`` equal parts, so that run ``r`` revisits what earlier runs saw
     wherever the route loops back. The places of each drive are cached beside it
     (``submaps-*.npz``, ``scans-*.npz``), because cutting them (one RANSAC ground fit per
