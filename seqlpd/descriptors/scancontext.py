@@ -54,12 +54,16 @@ class ScanContextParams(Params):
 
 
 def scan_context_matrices(clouds: list[np.ndarray], num_rings: int, num_sectors: int,
-                          max_range: float, sensor_height: float) -> np.ndarray:
-    """``(B, num_rings, num_sectors)`` max-height matrices of ``clouds``, in one pass.
+                          max_range: float, sensor_height: float,
+                          lateral_offsets: tuple[float, ...] = ()) -> np.ndarray:
+    """``(B, V, num_rings, num_sectors)`` max-height matrices of ``clouds``, in one pass per
+    view: ``V = 1 + len(lateral_offsets)``, the plain matrix and one per sideways offset (the
+    scan as seen from that many metres along the sensor's y axis).
 
     Every point of every cloud is binned at once: its flat cell index is offset by the
-    cloud's position in the batch, so a single ``maximum.at`` fills all matrices. Points
-    beyond ``max_range`` go to one spare slot that is dropped, which avoids copying masks.
+    cloud's position in the batch, so a single ``maximum.at`` fills all matrices of a view.
+    Points beyond ``max_range`` go to one spare slot that is dropped, which avoids copying
+    masks. The coordinates are laid out once for all views.
     """
     cells = num_rings * num_sectors
     # One contiguous vector per coordinate (strided (N, 4) column reads are slow), in float32
@@ -67,22 +71,28 @@ def scan_context_matrices(clouds: list[np.ndarray], num_rings: int, num_sectors:
     x, y, z = (np.concatenate([np.asarray(c[:, k], dtype=np.float32) for c in clouds])
                for k in range(3))
     offset = np.repeat(np.arange(len(clouds)) * cells, [len(c) for c in clouds])
-    r = np.hypot(x, y)
-    ring = (r * np.float32(num_rings / max_range)).astype(np.int64)
-    # atan2 is in [-pi, pi]; the integer modulo maps negative angles onto sectors S/2..S-1
-    sector = np.floor(np.arctan2(y, x) * np.float32(num_sectors / (2 * np.pi))).astype(np.int64)
-    sector %= num_sectors
-    flat = offset + ring * num_sectors + sector
-    outside = r >= max_range
-    flat[outside] = len(clouds) * cells
-    if outside.any():
-        logger.debug("scan context: %d of %d points lie beyond max_range=%g m and are not "
-                     "described", int(outside.sum()), outside.size, max_range)
-    out = np.full(len(clouds) * cells + 1, -np.inf, dtype=np.float32)
-    np.maximum.at(out, flat, z + np.float32(sensor_height))
-    out = out[:-1]
-    out[np.isneginf(out)] = 0.0  # the paper's convention for cells without points
-    return out.reshape(len(clouds), num_rings, num_sectors)
+    height = z + np.float32(sensor_height)
+    views = []
+    for lateral in (0.0, *lateral_offsets):
+        yv = y - np.float32(lateral) if lateral else y
+        r = np.hypot(x, yv)
+        ring = (r * np.float32(num_rings / max_range)).astype(np.int64)
+        # atan2 is in [-pi, pi]; the integer modulo maps negative angles onto sectors S/2..S-1
+        sector = np.floor(np.arctan2(yv, x) * np.float32(num_sectors / (2 * np.pi))
+                          ).astype(np.int64)
+        sector %= num_sectors
+        flat = offset + ring * num_sectors + sector
+        outside = r >= max_range
+        flat[outside] = len(clouds) * cells
+        if outside.any():
+            logger.debug("scan context: %d of %d points lie beyond max_range=%g m and are not "
+                         "described", int(outside.sum()), outside.size, max_range)
+        out = np.full(len(clouds) * cells + 1, -np.inf, dtype=np.float32)
+        np.maximum.at(out, flat, height)
+        out = out[:-1]
+        out[np.isneginf(out)] = 0.0  # the paper's convention for cells without points
+        views.append(out.reshape(len(clouds), num_rings, num_sectors))
+    return np.stack(views, axis=1)
 
 
 class ScanContext(DescriptorExtractor[ScanContextParams]):
@@ -143,17 +153,9 @@ class ScanContext(DescriptorExtractor[ScanContextParams]):
 
     def _describe(self, clouds: list[np.ndarray]) -> np.ndarray:
         p = self.params
-        views = [clouds] + [[_shifted(c, o) for c in clouds] for o in p.lateral_offsets]
-        mats = [scan_context_matrices(v, p.num_rings, p.num_sectors, p.max_range,
-                                      p.sensor_height).reshape(len(clouds), -1) for v in views]
-        return np.concatenate(mats, axis=1)
-
-
-def _shifted(cloud: np.ndarray, offset: float) -> np.ndarray:
-    """The cloud's xyz as seen from ``offset`` metres along the sensor's y axis."""
-    xyz = np.array(cloud[:, :3], dtype=np.float32)
-    xyz[:, 1] -= np.float32(offset)
-    return xyz
+        mats = scan_context_matrices(clouds, p.num_rings, p.num_sectors, p.max_range,
+                                     p.sensor_height, p.lateral_offsets)
+        return mats.reshape(len(clouds), -1)
 
 
 def ring_keys(descriptors: np.ndarray, num_rings: int) -> np.ndarray:
