@@ -128,12 +128,10 @@ class LearnedDescriptor(DescriptorExtractor[LearnedParams]):
 
     @cached_property
     def model(self) -> nn.Module:
-        """The network on its device, in eval mode with its BatchNorm layers folded into the
-        layers before them (:func:`seqlpd.nn.fold.fold_batchnorm`; loaded on first use)."""
+        """The network on its device, in eval mode (loaded on first use)."""
         import torch
 
         from seqlpd.nn.checkpoint import build_model, load_checkpoint
-        from seqlpd.nn.fold import fold_batchnorm
 
         p = self.params
         torch.set_num_threads(p.threads or os.cpu_count() or 1)
@@ -156,7 +154,7 @@ class LearnedDescriptor(DescriptorExtractor[LearnedParams]):
         # The network sees the density it was trained at unless the user says otherwise.
         self._points = int(p.num_points or trained_points or DEFAULT_POINTS)
         self._canonical = trained_canonical if p.canonical_yaw is None else p.canonical_yaw
-        return fold_batchnorm(model.to(self.device).eval())
+        return model.to(self.device).eval()
 
     @property
     def input_points(self) -> int:

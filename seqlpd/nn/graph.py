@@ -58,9 +58,9 @@ class EdgeConv(nn.Module):
         super().__init__()
         self.in_channels = in_channels
         self.conv1 = nn.Conv2d(2 * in_channels, out_channels, 1)
-        self.bn1: nn.Module = nn.BatchNorm2d(out_channels)  # nn.Identity once folded
+        self.bn1 = nn.BatchNorm2d(out_channels)
         self.conv2 = nn.Conv2d(out_channels, out_channels, 1)
-        self.bn2: nn.Module = nn.BatchNorm2d(out_channels)
+        self.bn2 = nn.BatchNorm2d(out_channels)
         self.act = nn.ReLU(inplace=True)
 
     def forward(self, x: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
