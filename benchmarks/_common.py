@@ -1,4 +1,5 @@
-"""What every benchmark script shares: where results go, and checking that they can go there.
+"""What every benchmark script shares: where results go, checking that they can go there, and
+the median timer.
 
 ``benchmarks/results`` is ignored by git, so a fresh clone does not have it. Each script
 prepares every path it will write with :func:`prepare_output` right after parsing its
@@ -11,6 +12,9 @@ from __future__ import annotations
 import argparse
 import errno
 import os
+import statistics
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import overload
 
@@ -65,3 +69,16 @@ def only_setup(doc: str | None, argv: list[str] | None) -> bool:
     ap = argparse.ArgumentParser(description=(doc or "").splitlines()[0])
     add_setup_only(ap)
     return bool(ap.parse_args(argv).setup_only)
+
+
+def median_ms(fn: Callable[[], object], repeats: int, warmup: int = 1) -> float:
+    """Median wall time of ``fn`` in milliseconds over ``repeats`` calls, after ``warmup``
+    untimed ones."""
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append((time.perf_counter() - t0) * 1e3)
+    return statistics.median(times)

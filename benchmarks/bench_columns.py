@@ -13,11 +13,8 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import time
-from collections.abc import Callable
 from functools import partial
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -25,16 +22,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import _common
-
-
-def median_ms(fn: Callable[[], Any], repeats: int) -> float:
-    """Median wall time of ``fn`` in milliseconds."""
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times) * 1e3)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -59,8 +46,8 @@ def main(argv: list[str] | None = None) -> int:
         pts = np.ascontiguousarray(data[100].points[:, :3], dtype=np.float64)
         for name, slow, fast in (("min", np.min, column_min), ("max", np.max, column_max)):
             np.testing.assert_array_equal(slow(pts, axis=0), fast(pts))
-            a = median_ms(partial(slow, pts, axis=0), args.repeats)
-            b = median_ms(partial(fast, pts), args.repeats)
+            a = _common.median_ms(partial(slow, pts, axis=0), args.repeats)
+            b = _common.median_ms(partial(fast, pts), args.repeats)
             print(f"{sensor:7s} {len(pts):7d} {name:10s} {a:10.3f} {b:11.3f} {a / b:6.1f}")
     return 0
 

@@ -11,10 +11,7 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import sys
-import time
-from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -27,17 +24,6 @@ from seqlpd.descriptors.local_features import LPD_NET_FEATURES, local_features
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import _common
-
-
-def median_ms(fn: Callable[[], object], repeats: int, warmup: int = 1) -> float:
-    for _ in range(warmup):
-        fn()
-    ts = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        ts.append((time.perf_counter() - t) * 1e3)
-    return statistics.median(ts)
 
 
 def loop_features(pts: np.ndarray, k: int = 20) -> np.ndarray:
@@ -71,7 +57,7 @@ def main(argv: list[str] | None = None) -> None:
           f"load average {os.getloadavg()[0]:.2f} at the start (other jobs inflate it all)")
     rng = np.random.default_rng(0)
     pts = rng.normal(size=(4096, 3)) * [20.0, 20.0, 2.0]
-    base = median_ms(lambda: loop_features(pts), max(3, args.repeats // 5))
+    base = _common.median_ms(lambda: loop_features(pts), max(3, args.repeats // 5))
     rows = [("local features, per-point loop (baseline)", base, 1.0)]
     variants: list[tuple[str, dict[str, Any]]] = [
         ("local features k=20 (4)", {}),
@@ -80,13 +66,14 @@ def main(argv: list[str] | None = None) -> None:
         ("local features adaptive k (all 10)", {"adaptive": True, "features": LPD_NET_FEATURES}),
     ]
     for label, kw in variants:
-        ms = median_ms(partial(local_features, pts, **kw), args.repeats)
+        ms = _common.median_ms(partial(local_features, pts, **kw), args.repeats)
         rows.append((label, ms, base / ms))
     try:
         from seqlpd.plugins.registry import build
 
         m2dp = build("descriptor", "m2dp")
-        rows.append(("M2DP", median_ms(lambda: m2dp.describe([pts]), args.repeats), float("nan")))
+        ms = _common.median_ms(lambda: m2dp.describe([pts]), args.repeats)
+        rows.append(("M2DP", ms, float("nan")))
     except Exception as exc:
         print(f"M2DP skipped: {exc}")
     port = 125.0   # PointNetVLAD PyTorch port, batch 1, per cloud (FINDINGS: 110-140 ms)
@@ -95,7 +82,7 @@ def main(argv: list[str] | None = None) -> None:
         for b in (1, 8):
             x = torch.randn(b, 4096, ch)
             with torch.inference_mode():
-                ms = median_ms(partial(model, x), max(3, args.repeats // 3))
+                ms = _common.median_ms(partial(model, x), max(3, args.repeats // 3))
             rows.append((f"{arch} batch {b} (per cloud)", ms / b, port / (ms / b)))
     width = max(len(r[0]) for r in rows)
     print(f"{'what':<{width}}  {'ms':>9}  ratio")

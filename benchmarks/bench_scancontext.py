@@ -9,10 +9,7 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -26,17 +23,6 @@ import _common  # noqa: E402
 from tests.test_scancontext import slow_distance, slow_scan_context  # noqa: E402  reference loops
 
 DEFAULT_SCANS = REPO.parent / "shared" / "data" / "kitti_scans" / "sequences" / "00" / "velodyne"
-
-
-def median_ms(fn: Callable[[], object], reps: int) -> float:
-    """Median wall time of ``fn`` in milliseconds, after one warm-up call."""
-    fn()
-    times = []
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        fn()
-        times.append((time.perf_counter() - t0) * 1e3)
-    return statistics.median(times)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -76,20 +62,20 @@ def main(argv: list[str] | None = None) -> None:
     assert abs(want - got) < 1e-4, f"distance mismatch {want} vs {got}"
 
     rows = []
-    base = median_ms(lambda: slow_scan_context(a), 3)
-    fast = median_ms(lambda: sc.describe([a]), 30)
+    base = _common.median_ms(lambda: slow_scan_context(a), 3)
+    fast = _common.median_ms(lambda: sc.describe([a]), 30)
     rows.append(("describe one full scan", base, fast))
-    base_d = median_ms(lambda: slow_distance(ra, rb), 5)
-    fast_d = median_ms(lambda: scan_context_distance(da, db), 300)
+    base_d = _common.median_ms(lambda: slow_distance(ra, rb), 5)
+    fast_d = _common.median_ms(lambda: scan_context_distance(da, db), 300)
     rows.append(("distance, one pair (60 shifts)", base_d, fast_d))
     m = ScanContextMatcher()
     rng = np.random.default_rng(0)
     database = np.abs(da + rng.normal(0, 0.3, (1000, 1200))).astype(np.float32)
     m.fit(database)
     cands = np.arange(10)
-    fast_10 = median_ms(lambda: m.compare(da, cands), 300)
+    fast_10 = _common.median_ms(lambda: m.compare(da, cands), 300)
     rows.append(("distance, 10 candidates at once", 10 * base_d, fast_10))
-    fast_q = median_ms(lambda: m.match(da[None], query_index=999, k=1), 300)
+    fast_q = _common.median_ms(lambda: m.match(da[None], query_index=999, k=1), 300)
     rows.append(("match: tree + 10 distances (N=1000)", 10 * base_d, fast_q))
 
     print(f"{'what':40s} {'loop ms':>10s} {'vectorised ms':>14s} {'speed-up':>9s}")

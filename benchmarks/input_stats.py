@@ -28,10 +28,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import _common
+from real_retrieval import SCANS as KITTI_SCANS
+from real_retrieval import load_scans
 
-ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared" / "data"
-KITTI_SCANS = SHARED / "kitti_scans" / "sequences"
+SHARED = KITTI_SCANS.parents[1]
 VLP16_SCAN = SHARED / "lidar_iris" / "16line.pcd"
 PERCENTILES = (25, 50, 75, 95)
 HEIGHTS = (5, 50, 95)
@@ -52,17 +52,6 @@ def cloud_stats(clouds: list[np.ndarray]) -> dict[str, Any]:
     return {"scans": len(clouds), "raw_points": int(med[0]), "kept": float(med[1]),
             "range_m": {f"p{p}": float(v) for p, v in zip(PERCENTILES, med[2:2 + k], strict=True)},
             "height_m": {f"p{p}": float(v) for p, v in zip(HEIGHTS, med[2 + k:], strict=True)}}
-
-
-def real_kitti() -> list[np.ndarray]:
-    """The shared real HDL-64 scans, whole."""
-    from seqlpd.data.kitti import KittiOdometry
-
-    out = []
-    for seq in sorted(p for p in KITTI_SCANS.iterdir() if (p / "velodyne").is_dir()):
-        data = KittiOdometry(path=str(seq), published_tr=True, partial=True)
-        out += [data[i].points for i in range(len(data))]
-    return out
 
 
 def simulated(seed: int, sensor: str, every: int) -> list[np.ndarray]:
@@ -91,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     from seqlpd.data.formats import read_pcd
 
-    rows = {"real HDL-64 (KITTI 00, 05)": cloud_stats(real_kitti()),
+    rows = {"real HDL-64 (KITTI 00, 05)": cloud_stats(load_scans()[0]),
             "real VLP-16 (lidar_iris)": cloud_stats([read_pcd(VLP16_SCAN)[:, :3]])}
     for sensor in ("hdl64", "vlp16"):
         clouds = [c for s in args.seeds for c in simulated(s, sensor, args.every)]

@@ -2,7 +2,7 @@
 
 NumPy (2.4 here) reduces an ``(N, 3)`` C-ordered array along axis 0 many times slower than
 it reduces each of its three strided columns: ``points.min(axis=0)`` took 0.62 ms against
-0.03 ms column by column on an 18,516-point VLP-16 scan, and 3.6 against 0.15 ms on a
+0.035 ms column by column on an 18,516-point VLP-16 scan, and 3.6 against 0.17 ms on a
 108,318-point HDL-64 scan (``python benchmarks/bench_columns.py``, 2 CPUs, idle), and scans
 go through such bounds several times per frame. Minimum and maximum are exact either
 way, so these give the same values as the axis-0 reductions.
