@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
     rows = [{"drive": d, "kiss_slam": kiss_slam_row(
                 d, args.kiss_python, out.with_name(f"{out.stem}_{d.replace(':', '_')}.npz")),
-             "seqlpd_slam": [seqlpd_slam_row(d, args.config, o)
+             "seqlpd_slam": [seqlpd_slam_row(d, args.config, o, args.level_sigma)
                              for o in args.odometry]} for d in drives]
     out.write_text(json.dumps(rows, indent=2) + "\n")
 

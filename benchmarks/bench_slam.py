@@ -60,10 +60,12 @@ def map_settings(odometry: dict[str, Any]) -> dict[str, Any]:
     return {k: odometry[k] for k in ("voxel_size", "max_points_per_voxel") if k in odometry}
 
 
-def parse_drive_args(ap: argparse.ArgumentParser, argv: list[str] | None
-                     ) -> tuple[argparse.Namespace, list[str]]:
-    """Add ``--drive``, ``--config``, ``--json`` and ``--setup-only``, parse ``argv``, and
-    check every drive spec before any work; returns the arguments and the drives."""
+def parse_drive_args(ap: argparse.ArgumentParser, argv: list[str] | None, *,
+                     level_sigma: bool = True) -> tuple[argparse.Namespace, list[str]]:
+    """Add ``--drive``, ``--config``, ``--json``, the odometry options, ``--level-sigma``
+    (unless ``level_sigma`` is False: a script that sets the prior its own way) and
+    ``--setup-only``, parse ``argv``, and check every drive spec before any work; returns
+    the arguments and the drives."""
     ap.add_argument("--drive", action="append", default=None, help="NAME:SEED[:STRIDE[:SENSOR]]")
     ap.add_argument("--config", default="demo.yaml")
     ap.add_argument("--json", type=Path, default=None)
@@ -73,8 +75,14 @@ def parse_drive_args(ap: argparse.ArgumentParser, argv: list[str] | None
     ap.add_argument("--odometry", action="append", default=None, metavar="KEY=VALUE,...",
                     help=f"one odometry variant of seqlpd slam (keys: {', '.join(ODOMETRY)}); "
                     "repeat to run each")
+    if level_sigma:
+        ap.add_argument("--level-sigma", type=float, default=None, metavar="RAD",
+                        help="seqlpd slam's level prior, radians (0: off; default: "
+                        "run_slam's, seqlpd.slam.pose_graph.LEVEL_SIGMA)")
     _common.add_setup_only(ap)
     args = ap.parse_args(argv)
+    if getattr(args, "level_sigma", None) is not None and args.level_sigma < 0:
+        ap.error(f"--level-sigma must be >= 0, got {args.level_sigma}")
     if args.odometry_threads and min(args.odometry_threads) < 1:
         ap.error(f"--odometry-threads must be >= 1, got {args.odometry_threads}")
     variants = [{"threads": t} for t in args.odometry_threads or []]
@@ -90,37 +98,47 @@ def parse_drive_args(ap: argparse.ArgumentParser, argv: list[str] | None
     return args, drives
 
 
-def seqlpd_slam_row(spec: str, config: str, odometry: dict[str, Any] | None = None
-                    ) -> dict[str, Any]:
+def seqlpd_slam_row(spec: str, config: str, odometry: dict[str, Any] | None = None,
+                    level_sigma: float | None = None) -> dict[str, Any]:
     """``seqlpd slam``'s loop on one drive with the ``odometry`` settings (default: one
-    thread, KISS-ICP's map): ATEs, closures, time per scan (printed too)."""
+    thread, ``run_slam``'s map) and ``level_sigma`` (None: ``run_slam``'s default; 0: off):
+    ATEs, closures, time per scan (printed too)."""
     odometry = {"threads": 1, **(odometry or {})}
     threads = odometry["threads"]
     from seqlpd.config.loader import load_config
+    from seqlpd.slam.pose_graph import LEVEL_SIGMA
     from seqlpd.slam.run import run_slam
+
+    sigma = LEVEL_SIGMA if level_sigma is None else level_sigma
 
     _, cfg = load_config(config)
     cfg["dataset"] = drive_block(spec)
     cfg["runtime"] = {"progress": False, "plots": False}
     with tempfile.TemporaryDirectory() as tmp:
-        _, m = run_slam(cfg, None, Path(tmp), odometry_threads=threads, **map_settings(odometry))
+        _, m = run_slam(cfg, None, Path(tmp), odometry_threads=threads,
+                        level_sigma=sigma or None, **map_settings(odometry))
     ms = m["ms_per_scan"]
     r = {"drive": spec, "odometry_threads": threads, "odometry": m["odometry"],
+         "level_sigma": sigma,
          **{k: m[k] for k in (
         "n_frames", "n_closures", "n_closures_right", "ate_odometry_m", "ate_corrected_m",
         "wall_s", "ate_by_axis_m")}, "ms_per_scan_median": ms["total"]["median"],
-        "ms_per_scan_mean": ms["total"]["mean"]}
+        "ms_per_scan_mean": ms["total"]["mean"], "ms_per_scan_by_stage": ms,
+        "pose_graph": m["pose_graph"]}
     axes = r["ate_by_axis_m"]
     o = m["odometry"]
     print(f"{spec} ({threads} odometry thread{'s' if threads > 1 else ''}, voxel "
-          f"{o['voxel_size_m']:g} m, {o['max_points_per_voxel']} points per voxel): "
+          f"{o['voxel_size_m']:g} m, {o['max_points_per_voxel']} points per voxel, level prior "
+          f"{sigma:g} rad): "
           f"{r['n_frames']} scans, ATE KISS-ICP {r['ate_odometry_m']:.2f} m, "
           f"seqlpd slam {r['ate_corrected_m']:.2f} m (planar "
           f"{axes['odometry']['planar']:.2f} -> {axes['corrected']['planar']:.2f} m, "
           f"vertical {axes['odometry']['vertical']:.2f} -> "
           f"{axes['corrected']['vertical']:.2f} m); {r['n_closures']} closures, "
           f"{r['n_closures_right']} right; {r['ms_per_scan_median']:.0f} ms/scan median, "
-          f"{r['ms_per_scan_mean']:.0f} mean", flush=True)
+          f"{r['ms_per_scan_mean']:.0f} mean (registration {ms['odometry_compute']['median']:.0f}"
+          f", detector {ms['detector']['median']:.0f} ms median); level sigma in use "
+          f"{m['pose_graph']['level_sigma_in_use']}", flush=True)
     return r
 
 
@@ -132,7 +150,8 @@ def main(argv: list[str] | None = None) -> None:
     if args.setup_only:
         return
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
-    rows = [seqlpd_slam_row(spec, args.config, o) for spec in drives for o in args.odometry]
+    rows = [seqlpd_slam_row(spec, args.config, o, args.level_sigma)
+            for spec in drives for o in args.odometry]
     out.write_text(json.dumps(rows, indent=2) + "\n")
 
 

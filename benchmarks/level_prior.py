@@ -32,13 +32,15 @@ import _common
 from bench_slam import drive_block, map_settings, parse_drive_args
 
 
-def drive_rows(spec: str, config: str, sigmas: list[float],
-               odometry: dict[str, Any]) -> list[dict[str, Any]]:
-    """One ``seqlpd slam`` run of the drive, its graph re-optimised with each sigma."""
+def slam_once(spec: str, config: str, odometry: dict[str, Any]
+              ) -> tuple[np.ndarray, list[tuple[int, int, np.ndarray]], np.ndarray,
+                         dict[str, Any]]:
+    """One ``seqlpd slam`` run of the drive without the level prior: its odometry poses,
+    its loop edges ``(query, match, relative_pose)``, the ground truth and the metrics."""
     from seqlpd.config.loader import load_config
     from seqlpd.data.poses import read_kitti_poses
-    from seqlpd.eval.trajectory import ate_by_axis, ate_rmse
     from seqlpd.export import read_closures_csv
+    from seqlpd.plugins.registry import build
     from seqlpd.slam.run import run_slam
 
     _, cfg = load_config(config)
@@ -48,14 +50,21 @@ def drive_rows(spec: str, config: str, sigmas: list[float],
         folder, m = run_slam(cfg, None, Path(tmp), level_sigma=None,
                              odometry_threads=odometry.get("threads", 1),
                              **map_settings(odometry))
-        odometry = read_kitti_poses(folder / "poses_odometry.txt")
+        poses = read_kitti_poses(folder / "poses_odometry.txt")
         closures = [c for c in read_closures_csv(folder / "closures.csv")
                     if c.relative_pose is not None]
-    from seqlpd.plugins.registry import build
-
     block = drive_block(spec)
     truth = np.asarray(build("dataset", block["type"], **block["params"]).poses, np.float64)
     loops = [(c.query, c.match, np.asarray(c.relative_pose)) for c in closures]
+    return poses, loops, truth, m
+
+
+def drive_rows(spec: str, config: str, sigmas: list[float],
+               odometry: dict[str, Any]) -> list[dict[str, Any]]:
+    """One ``seqlpd slam`` run of the drive, its graph re-optimised with each sigma."""
+    from seqlpd.eval.trajectory import ate_by_axis, ate_rmse
+
+    odometry, loops, truth, m = slam_once(spec, config, odometry)
     rows = []
     for sigma in sigmas:
         graph = optimised(odometry, loops, sigma)
@@ -63,7 +72,7 @@ def drive_rows(spec: str, config: str, sigmas: list[float],
                            sigma)
         axes = ate_by_axis(graph.poses, truth)
         rows.append({"drive": spec, "level_sigma": sigma, "n_frames": len(odometry),
-                     "n_closures": len(closures),
+                     "n_closures": len(loops),
                      "n_loop_edges_kept": int((graph.loop_weights > 0.5).sum()),
                      "ate_odometry_m": m["ate_odometry_m"],
                      "ate_m": ate_rmse(graph.poses, truth),
@@ -80,11 +89,12 @@ def drive_rows(spec: str, config: str, sigmas: list[float],
 
 
 def optimised(odometry: np.ndarray, loops: list[tuple[int, int, np.ndarray]],
-              sigma: float) -> Any:
-    """A pose graph of the odometry and loops at ``level_sigma`` (0: none), optimised."""
+              sigma: float, **params: Any) -> Any:
+    """A pose graph of the odometry and loops at ``level_sigma`` (0: none) and the other
+    :class:`~seqlpd.slam.pose_graph.PoseGraphParams` in ``params``, optimised."""
     from seqlpd.slam.pose_graph import PoseGraph
 
-    graph = PoseGraph(level_sigma=sigma or None)
+    graph = PoseGraph(level_sigma=sigma or None, **params)
     for pose in odometry:
         graph.add_pose(pose)
     for q, match, t in loops:
@@ -113,7 +123,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--sigma", type=float, nargs="+", default=[0.0, 0.05],
                     help="level_sigma values, radians (0: no prior)")
-    args, drives = parse_drive_args(ap, argv)
+    args, drives = parse_drive_args(ap, argv, level_sigma=False)
     if min(args.sigma) < 0:
         ap.error(f"--sigma must be >= 0, got {args.sigma}")
     out = _common.prepare_output(args.json or _common.RESULTS / "level_prior.json")

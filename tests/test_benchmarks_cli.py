@@ -38,6 +38,7 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
     "bench_pose_graph": ([], [RESULTS]),
     "bench_slam": ([], [RESULTS]),
     "level_prior": ([], [RESULTS]),
+    "graph_noise": ([], [RESULTS]),
     "bench_kiss_slam": (["--kiss-python", sys.executable], [RESULTS]),
     "bench_scale": (["--plot", "{tmp}/plot/scale_latency.png"], [RESULTS, "plot"]),
     "bench_verification": (["--drive", "demo:1"], [RESULTS]),

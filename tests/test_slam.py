@@ -159,3 +159,75 @@ def test_the_level_prior_takes_a_tilted_mount() -> None:
     np.testing.assert_allclose(g.optimize(), mounted, atol=1e-6)
     with pytest.raises(ConfigError, match="up_axis must be a finite non-zero vector"):
         PoseGraph(level_sigma=0.05, up_axis=(0.0, 0.0, 0.0))
+
+
+def hilly_laps(n_lap: int = 400) -> np.ndarray:
+    """Ground truth around the same 400 m loop, twice, over two 6 m hills per lap; the
+    sensor pitches with the road."""
+    a = np.linspace(0, 4 * np.pi, 2 * n_lap, endpoint=False)
+    xyz = np.c_[80 * np.cos(a), 40 * np.sin(a), 3 * np.cos(2 * a)]
+    d = np.gradient(xyz, axis=0)
+    yaw = np.arctan2(d[:, 1], d[:, 0])
+    slope = np.arctan2(d[:, 2], np.hypot(d[:, 0], d[:, 1]))
+    out = []
+    for p, h, s in zip(xyz, yaw, slope, strict=True):
+        t = se2(p[0], p[1], h) @ _pitched(-s)
+        t[2, 3] = p[2]
+        out.append(t)
+    return np.stack(out)
+
+
+def _tilting(odo: np.ndarray, bias: float, noise: float, seed: int) -> np.ndarray:
+    """The odometry with a pitch error composed onto every step."""
+    rng = np.random.default_rng(seed)
+    out = [odo[0]]
+    for i in range(1, len(odo)):
+        rel = np.linalg.inv(odo[i - 1]) @ odo[i]
+        out.append(out[-1] @ rel @ _pitched(bias + rng.normal(0.0, noise)))
+    return np.stack(out)
+
+
+def _graph(odo: np.ndarray, truth: np.ndarray, loops: list[tuple[int, int]],
+           **params: float) -> PoseGraph:
+    g = PoseGraph(**params)
+    for t in odo:
+        g.add_pose(t)
+    for q, m in loops:
+        g.add_loop(q, m, np.linalg.inv(truth[m]) @ truth[q])
+    g.optimize()
+    return g
+
+
+def test_the_loops_measure_how_fast_the_odometry_tilts() -> None:
+    # a straight drive with a pitch bias of 1e-4 rad per keyframe: loops 100 keyframes
+    # apart see the odometry tilted by 0.01 rad, 1e-3 per square root of a keyframe
+    truth = np.stack([se2(float(i), 0.0, 0.0) for i in range(300)])
+    odo = _tilting(truth, 1e-4, 0.0, seed=0)
+    g = _graph(odo, truth, [(q, q - 100) for q in range(100, 300, 20)])
+    assert g.odometry_tilt_rate == pytest.approx(1e-3, rel=1e-6)
+    assert PoseGraph().odometry_tilt_rate is None
+
+
+def test_the_level_prior_is_dropped_for_an_odometry_that_hardly_tilts() -> None:
+    """On hills, the prior flattens the road. Once the loops show the odometry tilting
+    slower than ``level_min_drift`` it is dropped, and the hills stay; an odometry that
+    tilts faster keeps it, with the same result as without the threshold."""
+    truth = hilly_laps()
+    loops = true_loops(truth, every=40)
+    threshold = 4e-4  # radians per square root of a keyframe
+    good = _tilting(drifting_odometry(truth, yaw_bias=1e-4, yaw_noise=5e-5, seed=3), 1e-5,
+                    2e-5, seed=3)
+    fixed = _graph(good, truth, loops, level_sigma=0.05)
+    gated = _graph(good, truth, loops, level_sigma=0.05, level_min_drift=threshold)
+    assert gated.odometry_tilt_rate is not None and gated.odometry_tilt_rate < threshold
+    assert gated.level_sigma_in_use is None and fixed.level_sigma_in_use == 0.05
+    v_fixed = ate_by_axis(fixed.poses, truth)["vertical"]
+    v_gated = ate_by_axis(gated.poses, truth)["vertical"]
+    assert v_fixed > 1.0, v_fixed  # the fixed prior flattens the hills
+    assert v_gated < v_fixed / 10, (v_fixed, v_gated)
+    np.testing.assert_allclose(gated.poses, _graph(good, truth, loops).poses, atol=1e-6)
+    bad = _tilting(drifting_odometry(truth, seed=3), 2e-3, 5e-4, seed=3)
+    kept = _graph(bad, truth, loops, level_sigma=0.05, level_min_drift=threshold)
+    assert kept.level_sigma_in_use == 0.05
+    np.testing.assert_allclose(kept.poses, _graph(bad, truth, loops, level_sigma=0.05).poses,
+                               atol=1e-6)

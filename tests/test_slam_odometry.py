@@ -47,6 +47,18 @@ def test_the_child_process_gives_the_inline_poses_exactly() -> None:
     assert abs(inline[-1][0, 3] - (len(scans) - 1)) < 0.5, inline[-1]
 
 
+def test_poses_equal_kiss_icps_own_pipeline_with_timestamps() -> None:
+    # KissOdometry passes no per-point timestamps (deskewing is off, so KISS-ICP ignores
+    # them); the poses must be the ones KISS-ICP's register_frame gives with them
+    from seqlpd.slam.kiss import KissOdometry
+
+    ours, theirs = KissOdometry(), KissOdometry()._icp
+    for scan in _scans(6):
+        xyz = scan[:, :3].astype(np.float64)
+        theirs.register_frame(xyz, np.zeros(len(xyz)))
+        np.testing.assert_array_equal(ours.register(scan), theirs.last_pose)
+
+
 def test_poses_come_back_in_submission_order() -> None:
     scans = _scans(6)
     odometry = OdometryProcess()

@@ -36,7 +36,7 @@ def table_rows(sweep: Sweep, outcome: SweepOutcome) -> tuple[list[str], list[lis
     header = ["run", "dataset", *sweep.axis_names, *(t for _, t in METRICS),
               *(t for _, t in TIMES), "run s", "status"]
     by_name = {r.name: r for r in sweep.runs}
-    rows = []
+    rows: list[list[Any]] = []
     for rec in outcome.records:
         spec = by_name[rec["name"]]
         m, t = rec.get("metrics", {}), rec.get("times", {})

@@ -9,6 +9,7 @@ import typer
 #: seqlpd.slam.pose_graph.LEVEL_SIGMA, spelled out so that the CLI starts without pydantic and
 #: NumPy (tests/test_slam_cli.py holds the two equal)
 LEVEL_SIGMA = 0.05
+LEVEL_MIN_DRIFT = 0.0004
 #: seqlpd.slam.kiss.SLAM_VOXEL_SIZE and SLAM_MAX_POINTS_PER_VOXEL, spelled out for the same
 #: reason (the same test holds them equal)
 VOXEL_SIZE = 1.5
@@ -39,6 +40,10 @@ def slam_cmd(
         LEVEL_SIGMA, "--level-sigma", min=0.0, help="radians: pose-graph prior that the "
         "sensor's up axis stays near the first scan's, as on a ground vehicle; 0 turns it "
         "off (handheld or aerial sensors)"),
+    level_min_drift: float = typer.Option(
+        LEVEL_MIN_DRIFT, "--level-min-drift", min=0.0, help="radians per square root of a "
+        "scan: the level prior is dropped once the loops show the odometry tilting slower "
+        "than this (0: keep it whatever the rate)"),
 ) -> None:
     """KISS-ICP odometry, seqlpd's verified closures and a GTSAM pose graph; writes the
     corrected and the odometry trajectories under OUT/<name>_slam/<timestamp>/."""
@@ -48,7 +53,8 @@ def slam_cmd(
                           odometry_process=odometry_process,
                           odometry_threads=odometry_threads, voxel_size=voxel_size,
                           max_points_per_voxel=max_points_per_voxel,
-                          level_sigma=level_sigma or None)
+                          level_sigma=level_sigma or None,
+                          level_min_drift=level_min_drift or None)
     ate = ""
     if "ate_corrected_m" in m:
         ate = (f"; ATE odometry {m['ate_odometry_m']:.2f} m, corrected "

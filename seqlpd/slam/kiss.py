@@ -4,6 +4,11 @@ KISS-ICP is imported when the odometry is built. Its registration runs on one th
 default, so the same scans give the same poses whatever the machine's load: its parallel
 reduction (``max_num_threads`` above 1) sums in an order that depends on thread timing, and
 two runs then differ in the last bits of their poses, which can tip a later threshold.
+
+Scans go in without per-point timestamps. With deskewing off KISS-ICP does not use them,
+yet its preprocessor converts them to a C++ vector one Python float at a time: for a
+125,000-point HDL-64 scan that took longer than the range filter it feeds, so passing none
+saves that time and gives the same poses (``benchmarks/bench_kiss_preprocess.py``).
 """
 
 from __future__ import annotations
@@ -53,5 +58,7 @@ class KissOdometry:
     def register(self, points: np.ndarray) -> np.ndarray:
         """Register one ``(N, >=3)`` scan; returns its ``4x4`` sensor-to-world pose."""
         xyz = np.ascontiguousarray(np.asarray(points)[:, :3], dtype=np.float64)
-        self._icp.register_frame(xyz, np.zeros(len(xyz)))
+        # deskewing off: KISS-ICP ignores timestamps, and an empty array costs nothing to pass
+        stamps = np.zeros(len(xyz) if self._icp.config.data.deskew else 0)
+        self._icp.register_frame(xyz, stamps)
         return np.asarray(self._icp.last_pose, dtype=np.float64).copy()

@@ -20,6 +20,14 @@ its up axis stays near the first keyframe's (GTSAM's ``AttitudeFactorPose3``, ya
 holds for a ground vehicle's sensor to within the road's slope. It is off by default, since a
 handheld or aerial sensor tilts freely; ``seqlpd slam`` turns it on.
 
+Whether the prior helps depends on how fast the odometry tilts. It flattens every tilt that
+lasts long enough, the road's real hills as well as the drift: worth it for an odometry that
+climbs metres between revisits, a loss for one that hardly tilts. The loop edges measure
+which it is: each says how far the odometry between its two keyframes tilts away from the
+closure, over the square root of the keyframes between them (a random walk's rate). With
+``level_min_drift`` set, the prior applies while the median of that rate over the loop edges
+so far is at least ``level_min_drift``, and not below it; before the first loop it applies.
+
 GTSAM is imported when a graph is built, so ``import seqlpd`` stays light and the class can be
 named without the extra installed. Every input is checked before the graph changes: a rejected
 pose or closure leaves it exactly as it was.
@@ -42,6 +50,12 @@ logger = logging.getLogger(__name__)
 #: ``seqlpd slam``'s ``level_sigma``, radians, chosen on the tuning drives kitti05:11 and
 #: kitti08:21 (docs/slam.md), where odometry alone drifts in height by metres.
 LEVEL_SIGMA = 0.05
+#: ``seqlpd slam``'s ``level_min_drift``, radians per square root of a keyframe: between the
+#: odometry tilt rates at the loops of the tuning drives, 0.0845 and 0.155 degrees with the
+#: VLP-16 (where the prior helps) and 0.0070 with the HDL-64 (where it hurts), at their
+#: geometric middle (``benchmarks/graph_noise.py --drive kitti05:11:3 --drive
+#: kitti08:21:3 --drive kitti05:11:3:hdl64``, docs/slam.md)
+LEVEL_MIN_DRIFT = 0.0004
 
 
 class PoseGraphParams(BaseModel):
@@ -65,6 +79,10 @@ class PoseGraphParams(BaseModel):
         None, gt=0, description="radians: each keyframe's up axis (its z) stays within about "
         "this of the first keyframe's, as a ground vehicle's does (a weak gravity prior); "
         "None: no such prior, for sensors that tilt freely")
+    level_min_drift: float | None = Field(
+        None, gt=0, description="radians per square root of a keyframe: the level prior "
+        "applies only while the odometry tilt rate the loop edges measure is at least this "
+        "(before the first loop it applies). None: whatever the rate")
     up_axis: tuple[float, float, float] = Field(
         (0.0, 0.0, 1.0), description="level_sigma: the world's up direction in the sensor "
         "frame, constant on a vehicle (its z axis for a level mount)")
@@ -113,10 +131,12 @@ class PoseGraph:
             kernel = (est.Cauchy if p.kernel == "cauchy" else est.Huber).Create(p.kernel_width)
             self._loop_noise = gtsam.noiseModel.Robust.Create(kernel, base)
         self._known_inliers: list[int] = []  # factor indices: priors and odometry edges
-        self._level_noise = (None if p.level_sigma is None
-                             else gtsam.noiseModel.Isotropic.Sigma(2, p.level_sigma))
         self._up: Any = None  # the world's up, from the first keyframe
         self._loop_factors: list[int] = []
+        self._tilt_rates: list[float] = []  # per loop edge: odometry tilt / sqrt(keyframes)
+        # the level factors, apart from self.graph so that their sigma can change
+        self._level_graph = gtsam.NonlinearFactorGraph()
+        self._level_built = p.level_sigma  # the sigma self._level_graph was made with
 
     def __len__(self) -> int:
         return len(self.odometry)
@@ -150,11 +170,26 @@ class PoseGraph:
             self._known_inliers.append(self.graph.size())
             self.graph.add(g.BetweenFactorPose3(i - 1, i, g.Pose3(rel), self._odo_noise))
             new = self._estimate[-1] @ rel
-        if self._level_noise is not None:
+        if self._level_built is not None:
             self._add_level_prior(i, t)
         self.odometry.append(t)
         self._estimate.append(new)
         return i
+
+    @property
+    def odometry_tilt_rate(self) -> float | None:
+        """Median over the loop edges of how far the odometry tilts away from the closure,
+        radians per square root of the keyframes between the two ends; None before a loop."""
+        return float(np.median(self._tilt_rates)) if self._tilt_rates else None
+
+    @property
+    def level_sigma_in_use(self) -> float | None:
+        """The level prior's sigma the next :meth:`optimize` uses (radians; None: no prior)."""
+        p = self.params
+        rate = self.odometry_tilt_rate
+        if p.level_sigma is None or p.level_min_drift is None or rate is None:
+            return p.level_sigma
+        return p.level_sigma if rate >= p.level_min_drift else None
 
     def _add_level_prior(self, i: int, pose: np.ndarray) -> None:
         """Keyframe ``i``'s ``up_axis`` should point where the first keyframe's did:
@@ -164,8 +199,24 @@ class PoseGraph:
         up = np.asarray(self.params.up_axis, np.float64)
         if self._up is None:
             self._up = g.Unit3(pose[:3, :3] @ up)
-        self._known_inliers.append(self.graph.size())
-        self.graph.add(g.AttitudeFactorPose3(i, self._up, self._level_noise, g.Unit3(up)))
+        noise = g.noiseModel.Isotropic.Sigma(2, self._level_built)
+        self._level_graph.add(g.AttitudeFactorPose3(i, self._up, noise, g.Unit3(up)))
+
+    def _tilt(self, rotation: np.ndarray) -> float:
+        """Radians between ``up_axis`` and its image under ``rotation``."""
+        up = np.asarray(self.params.up_axis, np.float64)
+        return float(np.arccos(np.clip(up @ (rotation @ up), -1.0, 1.0)))
+
+    def _level_factors(self) -> Any:
+        """The level factors at :attr:`level_sigma_in_use`, remade when it has changed."""
+        sigma = self.level_sigma_in_use
+        if sigma != self._level_built:
+            self._level_built = sigma
+            self._level_graph = self._gtsam.NonlinearFactorGraph()
+            if sigma is not None:
+                for i, t in enumerate(self.odometry):
+                    self._add_level_prior(i, t)
+        return self._level_graph
 
     def add_loop(self, query: int, match: int, relative_pose: np.ndarray) -> None:
         """Add a loop edge: ``relative_pose`` maps keyframe ``query``'s points into keyframe
@@ -183,10 +234,13 @@ class PoseGraph:
                              f"after the query; a closure matches an earlier keyframe")
         t = check_pose(relative_pose, what=f"pose graph: loop {query}->{match}")
         g = self._gtsam
+        q, m = int(query), int(match)
         self._loop_factors.append(self.graph.size())
-        self.graph.add(g.BetweenFactorPose3(int(match), int(query), g.Pose3(t),
-                                            self._loop_noise))
-        self.loops.append((int(query), int(match), t))
+        self.graph.add(g.BetweenFactorPose3(m, q, g.Pose3(t), self._loop_noise))
+        self.loops.append((q, m, t))
+        # the odometry between the two ends against the closure: how fast it tilts
+        d = np.linalg.inv(t) @ (np.linalg.inv(self.odometry[m]) @ self.odometry[q])
+        self._tilt_rates.append(self._tilt(d[:3, :3]) / np.sqrt(q - m))
 
     def optimize(self) -> np.ndarray:
         """Optimise from the current estimate; returns the corrected ``(N, 4, 4)`` poses."""
@@ -196,21 +250,26 @@ class PoseGraph:
         initial = g.Values()
         for i, t in enumerate(self._estimate):
             initial.insert(i, g.Pose3(t))
+        graph = g.NonlinearFactorGraph(self.graph)
+        level = self._level_factors()
+        inliers = self._known_inliers + list(range(graph.size(), graph.size() + level.size()))
+        graph.push_back(level)
         lm = g.LevenbergMarquardtParams()
         lm.setMaxIterations(self.params.max_iterations)
         if self.params.kernel == "gnc" and self.loops:
             gnc = g.GncLMParams(lm)
             gnc.setLossType(g.GncLossType.TLS)
-            gnc.setKnownInliers(self._known_inliers)
-            opt = g.GncLMOptimizer(self.graph, initial, gnc)
+            gnc.setKnownInliers(inliers)
+            opt = g.GncLMOptimizer(graph, initial, gnc)
             opt.setInlierCostThresholdsAtProbability(self.params.inlier_probability)
             result = opt.optimize()
             self.loop_weights = np.asarray(opt.getWeights())[self._loop_factors]
         else:
-            result = g.LevenbergMarquardtOptimizer(self.graph, initial, lm).optimize()
+            result = g.LevenbergMarquardtOptimizer(graph, initial, lm).optimize()
         self._estimate = [result.atPose3(i).matrix() for i in range(len(self))]
-        logger.debug("pose graph: %d keyframes, %d loops, error %.4g -> %.4g", len(self),
-                     len(self.loops), self.graph.error(initial), self.graph.error(result))
+        logger.debug("pose graph: %d keyframes, %d loops, level sigma %s, error %.4g -> %.4g",
+                     len(self), len(self.loops), self._level_built, graph.error(initial),
+                     graph.error(result))
         return self.poses
 
     def write(self, folder: str | Any, timestamps: np.ndarray | None = None) -> dict[str, Any]:

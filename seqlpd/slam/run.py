@@ -25,7 +25,7 @@ from seqlpd.online.params import OnlineClosure
 from seqlpd.run_folder import RunFolder, check_results_root
 from seqlpd.slam.kiss import SLAM_MAX_POINTS_PER_VOXEL, SLAM_VOXEL_SIZE
 from seqlpd.slam.odometry import Odometry, make_odometry
-from seqlpd.slam.pose_graph import LEVEL_SIGMA, PoseGraph
+from seqlpd.slam.pose_graph import LEVEL_MIN_DRIFT, LEVEL_SIGMA, PoseGraph
 
 logger = logging.getLogger(__name__)
 
@@ -96,7 +96,9 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
              odometry_process: bool = True, odometry_threads: int = 1,
              voxel_size: float | None = SLAM_VOXEL_SIZE,
              max_points_per_voxel: int = SLAM_MAX_POINTS_PER_VOXEL,
-             level_sigma: float | None = LEVEL_SIGMA) -> tuple[Path, dict[str, Any]]:
+             level_sigma: float | None = LEVEL_SIGMA,
+             level_min_drift: float | None = LEVEL_MIN_DRIFT
+             ) -> tuple[Path, dict[str, Any]]:
     """Run the SLAM loop over a dataset; write trajectories, closures, graph and metrics.
 
     ``odometry_process`` runs KISS-ICP in a child process beside the detector (the poses
@@ -109,6 +111,8 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
     on the tuning drives). ``level_sigma`` (radians) is the pose
     graph's prior that the sensor's up axis stays near the first scan's, as on a ground
     vehicle (:class:`~seqlpd.slam.pose_graph.PoseGraphParams`); None turns it off.
+    ``level_min_drift`` (radians per square root of a keyframe) drops that prior once the
+    loop edges show the odometry tilting slower than this; None keeps it whatever the rate.
     """
     from seqlpd.config.loader import load_config
     from seqlpd.slam.report import slam_metrics, write_outputs
@@ -121,7 +125,7 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
     if frames is not None:
         dataset = _first(dataset, frames)
     det = LoopDetector.from_assembly(assembly)
-    graph = PoseGraph(level_sigma=level_sigma)
+    graph = PoseGraph(level_sigma=level_sigma, level_min_drift=level_min_drift)
     if odometry_threads > 1:
         logger.warning("odometry on %d threads: KISS-ICP's parallel sums depend on thread "
                        "timing, so two runs can differ", odometry_threads)
@@ -145,7 +149,9 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
                                "max_points_per_voxel": max_points_per_voxel,
                                "threads": odometry_threads, "process": odometry_process,
                                "reproducible": odometry_threads == 1}
-        metrics["pose_graph"] = graph.params.model_dump()
+        metrics["pose_graph"] = {**graph.params.model_dump(),
+                                 "level_sigma_in_use": graph.level_sigma_in_use,
+                                 "odometry_tilt_rate": graph.odometry_tilt_rate}
         write_outputs(folder.path, dataset, graph, closures, plots=cfg.runtime.plots)
         return folder.publish(metrics, resolved), metrics
     except BaseException:
