@@ -116,3 +116,29 @@ def test_an_interrupted_build_leaves_nothing_behind(
     with pytest.raises(KeyboardInterrupt):
         cache.cached_sequence(seed=1, frames=3, route="procedural", workers=1)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_strided_drive_renders_only_its_scans_and_matches_the_whole_drive(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    pytest.importorskip("seqlpd.data.kitti")
+    from seqlpd.plugins.registry import build
+    from seqlpd.sim.cache import cached_sequence, stored_stride
+
+    monkeypatch.setenv("SEQLPD_CACHE", str(tmp_path / "cache"))
+    strided = build("dataset", "sim", seed=4, frames=10, route="procedural", stride=3)
+    assert stored_stride(strided.folder) == 3
+    assert len(list((strided.folder / "velodyne").glob("*.bin"))) == 4  # frames 0, 3, 6, 9
+    whole = cached_sequence(seed=4, frames=10, route="procedural", workers=1)
+    assert whole != strided.folder and stored_stride(whole) == 1
+    every = build("dataset", "sim", seed=4, frames=10, route="procedural")
+    assert len(strided) == 4
+    for k in range(4):
+        np.testing.assert_array_equal(strided[k].points, every[3 * k].points)
+    np.testing.assert_array_equal(strided.poses, every.poses[::3])
+    np.testing.assert_array_equal(strided.timestamps, every.timestamps[::3])
+    # once the whole drive is cached it serves every stride, read every third scan
+    again = build("dataset", "sim", seed=4, frames=10, route="procedural", stride=3)
+    assert again.folder == whole and len(again) == 4
+    np.testing.assert_array_equal(again[3].points, strided[3].points)
+    with pytest.raises(InputError, match="stride must be at least 1, got 0"):
+        simulate(4, 10, tmp_path / "bad", stride=0)

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from seqlpd.errors import InputError
 from seqlpd.sim.scene import Scene, build_scene
 from seqlpd.sim.writer import prepare, write_metadata, write_scan
 
@@ -24,31 +25,36 @@ def _render(i: int) -> np.ndarray:
     return _SCENE.render(i)
 
 
-def render_all(scene: Scene, workers: int = 1) -> Iterator[tuple[int, np.ndarray]]:
-    """Yield ``(index, scan)`` in frame order; frames are independent, so workers give the
-    same bytes as one process."""
+def render_all(scene: Scene, workers: int = 1,
+               stride: int = 1) -> Iterator[tuple[int, np.ndarray]]:
+    """Yield ``(k, scan of frame k * stride)`` in frame order; frames are independent, so
+    workers, and strides, give the same bytes for a frame as one process rendering all."""
     global _SCENE
-    n = len(scene)
-    if workers <= 1 or n < 8 or "fork" not in mp.get_all_start_methods():
-        for i in range(n):
-            yield i, scene.render(i)
+    frames = range(0, len(scene), stride)
+    if workers <= 1 or len(frames) < 8 or "fork" not in mp.get_all_start_methods():
+        for k, i in enumerate(frames):
+            yield k, scene.render(i)
         return
     _SCENE = scene
     try:
         with mp.get_context("fork").Pool(workers) as pool:
-            yield from enumerate(pool.imap(_render, range(n), chunksize=4))
+            yield from enumerate(pool.imap(_render, frames, chunksize=4))
     finally:
         _SCENE = None
 
 
 def simulate(seed: int, frames: int, out: Path, *, route: str = "procedural",
              trajectory: Path | None = None, sensor: str = "vlp16", workers: int | None = None,
-             overwrite: bool = False) -> Path:
+             overwrite: bool = False, stride: int = 1) -> Path:
     """Simulate a drive and write it to ``out`` in the KITTI odometry layout; returns ``out``.
 
-    ``frames`` = 0 renders the whole demo route or trajectory. ``workers`` defaults to the CPU
-    count (at most 4); the output is byte-identical for any worker count.
+    ``frames`` = 0 renders the whole demo route or trajectory. ``stride`` > 1 renders and
+    writes only every ``stride``-th of those frames (``world.json`` records the stride), the
+    same bytes as those frames of the whole drive. ``workers`` defaults to the CPU count (at
+    most 4); the output is byte-identical for any worker count.
     """
+    if stride < 1:
+        raise InputError(f"simulate: stride must be at least 1, got {stride}")
     out = Path(out)
     t0 = time.perf_counter()
     scene = build_scene(seed, frames, route, trajectory, sensor)
@@ -56,12 +62,15 @@ def simulate(seed: int, frames: int, out: Path, *, route: str = "procedural",
     prepare(out, overwrite=overwrite)
     nw = min(os.cpu_count() or 1, 4) if workers is None else workers
     n_pts = 0
-    for i, pts in render_all(scene, nw):
-        write_scan(out, i, pts)
+    n_written = 0
+    for k, pts in render_all(scene, nw, stride):
+        write_scan(out, k, pts)
         n_pts += len(pts)
-    write_metadata(out, scene.poses, scene.times, scene.tr, scene.meta)
+        n_written += 1
+    meta = scene.meta if stride == 1 else {**scene.meta, "stride": stride}
+    write_metadata(out, scene.poses[::stride], scene.times[::stride], scene.tr, meta)
     dt = time.perf_counter() - t0
-    logger.info("simulated %d %s frames (%s route, seed %d) into %s in %.1f s (world %.1f s), "
-                "%.0f points per scan", len(scene), sensor, scene.meta["route"], seed, out, dt,
-                t_world, n_pts / max(len(scene), 1))
+    logger.info("simulated %d %s frames (%s route, seed %d, stride %d) into %s in %.1f s "
+                "(world %.1f s), %.0f points per scan", n_written, sensor, scene.meta["route"],
+                seed, stride, out, dt, t_world, n_pts / max(n_written, 1))
     return out

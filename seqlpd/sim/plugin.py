@@ -36,31 +36,34 @@ class SimDataset(Dataset[SimDatasetParams]):
     def __init__(self, **params: object) -> None:
         super().__init__(**params)
         from seqlpd.data.kitti import KittiOdometry
-        from seqlpd.sim.cache import cached_sequence
+        from seqlpd.sim.cache import cached_sequence, stored_stride
         p = self.params
         self.folder = cached_sequence(seed=p.seed, frames=p.frames, route=p.route,
-                                      trajectory=p.trajectory, sensor=p.sensor)
+                                      trajectory=p.trajectory, sensor=p.sensor,
+                                      stride=p.stride)
         self._reader = KittiOdometry(path=str(self.folder))
+        # the whole drive's folder is read every stride-th scan; a strided one holds only those
+        self._step = p.stride // stored_stride(self.folder)
 
     def __len__(self) -> int:
-        return -(-len(self._reader) // self.params.stride)
+        return -(-len(self._reader) // self._step)
 
     def __getitem__(self, index: int) -> Frame:
         i = range(len(self))[index]
-        f = self._reader[i * self.params.stride]
+        f = self._reader[i * self._step]
         return Frame(i, f.points, f.timestamp, f.pose)
 
     @property
     def poses(self) -> np.ndarray | None:
         """LiDAR-frame poses, as recovered by the KITTI reader."""
         poses = self._reader.poses
-        return None if poses is None else poses[::self.params.stride]
+        return None if poses is None else poses[::self._step]
 
     @property
     def timestamps(self) -> np.ndarray | None:
         """Seconds, 10 Hz (times ``stride``)."""
         t = self._reader.timestamps
-        return None if t is None else t[::self.params.stride]
+        return None if t is None else t[::self._step]
 
 
 @hookimpl
