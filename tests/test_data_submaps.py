@@ -177,3 +177,21 @@ def test_submaps_of_real_kitti() -> None:
     ds = KittiOdometry(path=str(path / "sequences" / "00"), published_tr=True, partial=True)
     subs = list(pointnetvlad_submaps(ds, length=5.0, stride=5.0))
     assert len(subs) == 1 and subs[0].points.shape == (4096, 3)
+
+
+@pytest.mark.parametrize("order", ["scan", "shuffled"])
+def test_voxel_downsample_gives_the_centroids_of_unique_on_every_key_to_the_bit(
+        order: str) -> None:
+    # a scan-like cloud: points along rays, so consecutive points often share a voxel
+    rng = np.random.default_rng(11)
+    az = np.repeat(np.linspace(-np.pi, np.pi, 400, endpoint=False), 30)
+    r = np.tile(np.linspace(2.0, 60.0, 30), 400) + rng.normal(0, 0.05, az.size)
+    pts = np.stack([r * np.cos(az), r * np.sin(az), rng.normal(0, 0.3, az.size)], 1)
+    pts = pts.astype(np.float32)
+    if order == "shuffled":
+        pts = pts[rng.permutation(len(pts))]
+    _, inv, counts = np.unique(_voxel_keys(pts, 0.3), return_inverse=True, return_counts=True)
+    want = np.stack([np.bincount(inv, weights=pts[:, c]) for c in range(3)], 1) / counts[:, None]
+    got = voxel_downsample(pts, 0.3)
+    assert got.tobytes() == want.tobytes()
+    assert voxel_downsample(pts[:0], 0.3).shape == (0, 3)

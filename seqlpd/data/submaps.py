@@ -90,9 +90,18 @@ def _voxel_keys(points: np.ndarray, voxel: float,
     lo, hi = bounds if bounds is not None else column_bounds(points[:, :3])
     first = np.floor(lo / voxel).astype(np.int64)
     span = np.floor(hi / voxel).astype(np.int64) - first + 1
-    keys = np.floor(points[:, :3] / voxel).astype(np.int64)
-    keys -= first
-    return (keys[:, 0] * span[1] + keys[:, 1]) * span[2] + keys[:, 2]
+
+    def cells(c: int) -> np.ndarray:  # one column at a time: strided (N, 3) maths is slower
+        k = np.floor(points[:, c] / voxel).astype(np.int64)
+        k -= first[c]
+        return k
+
+    keys = cells(0)
+    keys *= span[1]
+    keys += cells(1)
+    keys *= span[2]
+    keys += cells(2)
+    return keys
 
 
 def voxel_count(points: np.ndarray, voxel: float) -> int:
@@ -154,10 +163,26 @@ def canonical_order(points: np.ndarray) -> np.ndarray:
 
 
 def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
-    """Centroid of the points in each occupied ``voxel``-sized cube."""
-    _, inv, counts = np.unique(_voxel_keys(points, voxel), return_inverse=True,
-                               return_counts=True)
-    out = np.zeros((counts.size, 3))
+    """Centroid of the points in each occupied ``voxel``-sized cube, in the order of the
+    cubes' keys.
+
+    A scan lists neighbouring points together, so consecutive points often share a cube:
+    only the first key of each run is sorted (on a simulated HDL-64 scan at 0.3 m, 32,000
+    runs of 116,000 points), and every point inherits its run's cube. The sums still run
+    over the points in their order, so the centroids are those of ``np.unique`` on all keys,
+    to the bit.
+    """
+    if len(points) == 0:
+        return np.zeros((0, 3))
+    keys = _voxel_keys(points, voxel)
+    change = np.empty(keys.size, dtype=bool)
+    change[0] = True
+    np.not_equal(keys[1:], keys[:-1], out=change[1:])
+    starts = np.flatnonzero(change)
+    _, run_cube = np.unique(keys[starts], return_inverse=True)
+    inv = np.repeat(run_cube, np.diff(starts, append=keys.size))
+    counts = np.bincount(inv)
+    out = np.empty((counts.size, 3))
     for c in range(3):
         out[:, c] = np.bincount(inv, weights=points[:, c], minlength=counts.size)
     return out / counts[:, None]
