@@ -118,3 +118,38 @@ def test_non_finite_yaw_is_an_error() -> None:
     match = read_points(SCAN)
     with pytest.raises(InputError, match="initial_yaw must be finite"):
         build("verifier", "gicp").verify(match, match, initial_yaw=float("nan"))
+
+
+def test_remembered_scans_give_the_same_result_and_are_prepared_once(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    import pickle
+
+    from seqlpd.verification import gicp
+
+    match = read_points(SCAN)
+    gt = yaw_matrix(np.radians(20.0))
+    gt[:3, 3] = [1.0, 0.5, 0.0]
+    queries = [_moved(match, gt, seed=s) for s in (0, 1)]
+    fresh = [build("verifier", "gicp", cache_scans=0).verify(q, match, initial_yaw=0.3)
+             for q in queries]
+    calls: list[int] = []
+    real = gicp.GICPVerifier._prepare
+    monkeypatch.setattr(gicp.GICPVerifier, "_prepare",
+                        lambda self, xyz, res: calls.append(len(xyz)) or real(self, xyz, res))
+    v = build("verifier", "gicp")
+    kept = [v.verify(q, match, initial_yaw=0.3) for q in queries]
+    for a, b in zip(fresh, kept, strict=True):
+        assert a.accepted == b.accepted and a.fitness == b.fitness
+        assert a.relative_pose is not None and b.relative_pose is not None
+        np.testing.assert_array_equal(a.relative_pose, b.relative_pose)
+    # three resolutions per scan: the match scan was prepared for the first query only
+    assert len(calls) == 3 * 3
+    again = v.verify(queries[0], match, initial_yaw=0.3)
+    assert len(calls) == 9 and again.fitness == kept[0].fitness
+    # a copy for another process starts empty and still verifies
+    copy = pickle.loads(pickle.dumps(v))
+    assert copy.verify(queries[1], match, initial_yaw=0.3).fitness == kept[1].fitness
+    one = build("verifier", "gicp", cache_scans=1)
+    for q in queries:
+        one.verify(q, match, initial_yaw=0.3)
+    assert len(one._scans) == 1

@@ -15,12 +15,21 @@ candidate is accepted when it reaches ``min_inlier_ratio``. ``criterion: all`` c
 point, as verifiers that ignore the ground do. How the threshold was chosen:
 ``benchmarks/verifier_criteria.py`` and docs/benchmarks.md.
 
+**Prepared scans are remembered.** A query is verified against several candidates, and the
+map scans of one revisit are candidates of several consecutive queries; each scan's
+downsampled clouds, covariances and fitness points are computed once and kept for the
+``cache_scans`` most recently used scans (keyed by a digest of the points, so only the same
+points reuse them). They are what would be computed again, so the result is the same.
+
 small_gicp is imported on first use; install it with ``pip install seqlpd[registration]``.
 """
 
 from __future__ import annotations
 
+import hashlib
 import logging
+import threading
+from collections import OrderedDict
 from typing import Any, Literal
 
 import numpy as np
@@ -57,6 +66,8 @@ class GICPParams(Params):
                             "downsampling: reject")
     ground_threshold: float = Field(0.25, gt=0, description="points this close to the RANSAC "
                                     "ground plane are ground, metres")
+    cache_scans: int = Field(16, ge=0, description="scans whose prepared clouds are kept "
+                             "for the next verifications (0: none)")
 
 
 def yaw_matrix(yaw: float) -> np.ndarray:
@@ -82,6 +93,20 @@ class GICPVerifier(Verifier[GICPParams]):
     name = "gicp"
     summary = "small_gicp GICP from multi-heading seeds; accepts on non-ground inlier ratio"
 
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        self._lock = threading.Lock()
+        self._scans: OrderedDict[bytes, _Scan] = OrderedDict()  # least recently used first
+
+    def __getstate__(self) -> dict[str, Any]:
+        # a copy sent to another process starts with no remembered scans (locks don't pickle)
+        return {"params": self.params}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.params = state["params"]
+        self._lock = threading.Lock()
+        self._scans = OrderedDict()
+
     def seeds(self, initial_yaw: float | None) -> list[float]:
         """Yaws to start from: the given one, else ``headings`` evenly spaced ones."""
         if initial_yaw is not None:
@@ -96,17 +121,15 @@ class GICPVerifier(Verifier[GICPParams]):
         """Register the query onto the match; the pose maps query points into the match frame."""
         p = self.params
         seeds = self.seeds(initial_yaw)
-        q, m = _xyz(query_points, "query"), _xyz(match_points, "match")
-        q_fit, m_fit = self._fitness_points(q), self._fitness_points(m)
+        q, m = self._scan(query_points, "query"), self._scan(match_points, "match")
+        q_fit, m_fit = q.get("fit", self._fitness_points), m.get("fit", self._fitness_points)
         if min(len(q_fit), len(m_fit)) < p.min_points:
             logger.info("gicp: rejected, %d/%d points to judge the fit by (< %d)", len(q_fit),
                         len(m_fit), p.min_points)
             return Verification(False, None, 0.0)
-        from scipy.spatial import cKDTree
-
-        tree = cKDTree(m_fit)
-        coarse_q, coarse_m = self._prepare(q, p.coarse_resolution), \
-            self._prepare(m, p.coarse_resolution)
+        tree = m.get("tree", self._fitness_tree)
+        coarse_q, coarse_m = self._prepared(q, p.coarse_resolution), \
+            self._prepared(m, p.coarse_resolution)
         best, best_fit = None, -1.0
         for yaw in seeds:
             pose = self._align(coarse_q, coarse_m, yaw_matrix(yaw),
@@ -117,15 +140,36 @@ class GICPVerifier(Verifier[GICPParams]):
         assert best is not None
         # a middle step, so the fine alignment starts inside its own correspondence distance
         mid = 0.5 * (p.coarse_resolution + p.downsampling_resolution)
-        pose = self._align(self._prepare(q, mid), self._prepare(m, mid), best,
+        pose = self._align(self._prepared(q, mid), self._prepared(m, mid), best,
                            2.0 * p.max_correspondence_distance, p.max_iterations)
-        pose = self._align(self._prepare(q, p.downsampling_resolution),
-                           self._prepare(m, p.downsampling_resolution), pose,
+        pose = self._align(self._prepared(q, p.downsampling_resolution),
+                           self._prepared(m, p.downsampling_resolution), pose,
                            p.max_correspondence_distance, p.max_iterations)
         fit = self._fitness(pose, q_fit, tree)
         if not np.isfinite(pose).all():
             return Verification(False, None, 0.0)
         return Verification(fit >= p.min_inlier_ratio, pose, fit)
+
+    def _scan(self, points: np.ndarray, who: str) -> _Scan:
+        """The scan's remembered preparations (new ones for points not seen lately)."""
+        xyz = _xyz(points, who)
+        key = hashlib.blake2b(xyz.data, digest_size=16).digest()
+        with self._lock:
+            scan = self._scans.get(key)
+            if scan is None:
+                scan = self._scans[key] = _Scan(xyz)
+            self._scans.move_to_end(key)
+            while len(self._scans) > self.params.cache_scans:
+                self._scans.popitem(last=False)
+        return scan
+
+    def _prepared(self, scan: _Scan, resolution: float) -> tuple[Any, Any]:
+        return scan.get(("gicp", resolution), lambda xyz: self._prepare(xyz, resolution))
+
+    def _fitness_tree(self, xyz: np.ndarray) -> Any:
+        from scipy.spatial import cKDTree
+
+        return cKDTree(self._fitness_points(xyz))
 
     def _fitness_points(self, xyz: np.ndarray) -> np.ndarray:
         from seqlpd.data.submaps import remove_ground, voxel_downsample
@@ -154,6 +198,22 @@ class GICPVerifier(Verifier[GICPParams]):
                                   num_threads=self.params.num_threads,
                                   max_iterations=iterations)
         return np.asarray(res.T_target_source, dtype=np.float64)
+
+
+class _Scan:
+    """One scan's points and what has been computed from them, each thing once."""
+
+    def __init__(self, xyz: np.ndarray) -> None:
+        self.xyz = xyz
+        self._made: dict[Any, Any] = {}
+        self._lock = threading.Lock()
+
+    def get(self, what: Any, make: Any) -> Any:
+        """``make(xyz)``, computed on the first call for ``what`` only."""
+        with self._lock:
+            if what not in self._made:
+                self._made[what] = make(self.xyz)
+            return self._made[what]
 
 
 def _xyz(points: np.ndarray, who: str) -> np.ndarray:
