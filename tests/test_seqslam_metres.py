@@ -89,3 +89,40 @@ def test_differences_equal_the_distance_at_every_trajectory_point(contrast: int,
     assert (raw[~valid] == 0).all()
     if contrast == 0:
         np.testing.assert_array_equal(enhanced, raw)
+
+
+def test_remembered_pair_distances_match_fresh_ones_and_are_computed_once() -> None:
+    from seqlpd.matching import seqslam
+
+    desc, _ = _drive(2.0)
+    pairs: list[int] = []
+
+    def l2(a: np.ndarray, b: np.ndarray) -> np.ndarray:  # a pairwise distance, row by row
+        pairs.append(len(a) * len(b))
+        return np.stack([np.linalg.norm(b - row, axis=1) for row in a])
+
+    def run(fresh: bool) -> list[tuple[object, ...]]:
+        m = build("matcher", "seqslam", **MATCHER)
+        m.distance_fn = l2
+        m.fit(desc)
+        out = []
+        for i in range(100, 220):
+            if fresh:
+                m._memo.clear()
+            res = m.match(desc[i - m.window + 1:i + 1], query_index=i, k=3)
+            out.append((res.score, *[(c.index, c.distance) for c in res.candidates]))
+        return out
+
+    fresh = run(True)
+    computed_fresh = sum(pairs)
+    pairs.clear()
+    assert run(False) == fresh
+    assert sum(pairs) < 0.5 * computed_fresh
+    m = build("matcher", "seqslam", **MATCHER)
+    m.distance_fn = l2
+    m.fit(desc)
+    for i in range(100, 100 + seqslam.MEMO_STEPS + 20):
+        m.match(desc[i - m.window + 1:i + 1], query_index=i)
+    assert len(m._memo) == seqslam.MEMO_STEPS
+    m.fit(desc[:50])  # a refit forgets them
+    assert len(m._memo) == 0

@@ -3,7 +3,7 @@
 Distance between two scan contexts: 1 minus the mean cosine similarity of their columns
 (sectors), over the columns that are non-empty in both, minimised over all circular column
 shifts. The best shift also estimates the yaw between the scans. Every shift of the query is
-scored against every preselected candidate with one matrix product, not a loop.
+scored against a candidate at once, with one matrix-vector product per candidate.
 """
 
 from __future__ import annotations
@@ -64,8 +64,13 @@ def shift_distances(query: np.ndarray, db_units: np.ndarray,
     q_rolled = q_units[:, :, cols].transpose(0, 2, 1, 3).reshape(v * n_sec, r * n_sec)
     m_rolled = q_valid[:, cols].reshape(v * n_sec, n_sec).astype(np.float32)
     k = db_units.shape[0]
-    sums = db_units.reshape(k, -1) @ q_rolled.T                         # (K, V * S_shift)
-    counts = db_valid.astype(np.float32) @ m_rolled.T                   # (K, V * S_shift)
+    # one product per database matrix, not one for all: a matrix-matrix product's rounding
+    # depends on how many rows it holds, so an entry's distance would depend on the others
+    # compared with it; this way it is a function of the pair (and no slower at these sizes)
+    sums = np.empty((k, v * n_sec), dtype=np.float32)                   # (K, V * S_shift)
+    for row, db_row in zip(sums, db_units.reshape(k, -1), strict=True):
+        np.matmul(q_rolled, db_row, out=row)
+    counts = db_valid.astype(np.float32) @ m_rolled.T                   # exact: small integers
     sim = np.divide(sums, counts, out=np.zeros_like(sums), where=counts > 0)
     best = np.argmax(sim, axis=1)
     return 1.0 - sim[np.arange(k), best], best % n_sec

@@ -18,10 +18,18 @@ the best trajectory value; ``raw`` is minus the mean raw distance along that tra
 ``margin`` is how far the best candidate beats the best one outside ``uniqueness_window``
 rows around it (OpenSeqSLAM's uniqueness test, as a difference since enhanced values can be
 negative).
+
+With a descriptor's own distance (``distance_fn``, e.g. Scan Context's column-shift search),
+the distances are the cost. A query step stays in the window for several frames and meets
+mostly the same database rows each time, so each (step, row) distance is computed once and
+remembered while the step is among the ``MEMO_STEPS`` most recent ones (on drives at 3 m
+per frame, two thirds of the pairs came back). A pairwise distance is a function of the
+pair, so a remembered one is the one that would be computed again.
 """
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from typing import Literal
 
 import numpy as np
@@ -30,6 +38,9 @@ from pydantic import Field, model_validator
 from seqlpd.core.component import Params
 from seqlpd.core.matcher import Matcher
 from seqlpd.types import Candidate
+
+#: query steps whose distances to database rows are remembered (the newest ones)
+MEMO_STEPS = 64
 
 
 class SeqSLAMParams(Params):
@@ -93,6 +104,8 @@ class SeqSLAM(Matcher[SeqSLAMParams]):
         self.db = database
         self._sq = np.einsum("ij,ij->i", self.db, self.db)
         self.db_sq = self._sq
+        # rows may have changed: forget every remembered distance (extend keeps old rows)
+        self._memo: OrderedDict[bytes, dict[int, float]] = OrderedDict()
 
     def _extend(self, database: np.ndarray, old: int) -> None:
         """Norms of the new rows only, into a buffer that grows geometrically."""
@@ -201,7 +214,7 @@ class SeqSLAM(Matcher[SeqSLAMParams]):
         span = np.arange(-h, h + 1)
         need = np.unique(np.clip(rows[:, None] + span[None], 0, limit - 1))
         if self.distance_fn is not None:
-            dist = np.asarray(self.distance_fn(self.db[need], q), dtype=np.float64)
+            dist = self._pair_distances(need, q)
         else:
             q_sq = np.einsum("ij,ij->i", q, q)
             d2 = self.db_sq[need, None] - 2.0 * (self.db[need] @ q.T) + q_sq[None]
@@ -216,6 +229,27 @@ class SeqSLAM(Matcher[SeqSLAMParams]):
         mean = (w * inside[..., None]).sum(1) / cnt
         var = (((w - mean[:, None]) ** 2) * inside[..., None]).sum(1) / cnt
         return at_rows, (at_rows - mean) / (np.sqrt(var) + 1e-6)
+
+    def _pair_distances(self, rows: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """``distance_fn`` between database ``rows`` and query steps ``q``, ``(R, L)``,
+        each pair computed once while its step is among the ``MEMO_STEPS`` newest."""
+        assert self.distance_fn is not None
+        out = np.empty((rows.size, q.shape[0]))
+        wanted = rows.tolist()
+        for t in range(q.shape[0]):
+            key = q[t].tobytes()
+            memo = self._memo.get(key)
+            if memo is None:
+                memo = self._memo[key] = {}
+                while len(self._memo) > MEMO_STEPS:
+                    self._memo.popitem(last=False)
+            self._memo.move_to_end(key)
+            missing = [r for r in wanted if r not in memo]
+            if missing:
+                d = np.asarray(self.distance_fn(self.db[missing], q[t:t + 1]), np.float64)
+                memo.update(zip(missing, d[:, 0].tolist(), strict=True))
+            out[:, t] = [memo[r] for r in wanted]
+        return out
 
     def _trajectory_values(self, enhanced: np.ndarray, valid: np.ndarray) -> np.ndarray:
         """Mean enhanced difference of each trajectory, best over allowed trailing lengths."""
