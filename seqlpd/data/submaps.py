@@ -167,10 +167,9 @@ def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
     cubes' keys.
 
     A scan lists neighbouring points together, so consecutive points often share a cube:
-    only the first key of each run is sorted (on a simulated HDL-64 scan at 0.3 m, 32,000
-    runs of 116,000 points), and every point inherits its run's cube. The sums still run
-    over the points in their order, so the centroids are those of ``np.unique`` on all keys,
-    to the bit.
+    only the first key of each run is sorted, and every point inherits its run's cube. The
+    sums still run over the points in their order, so the centroids are those of
+    ``np.unique`` on all keys, to the bit.
     """
     if len(points) == 0:
         return np.zeros((0, 3))

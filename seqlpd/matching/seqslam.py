@@ -22,9 +22,8 @@ negative).
 With a descriptor's own distance (``distance_fn``, e.g. Scan Context's column-shift search),
 the distances are the cost. A query step stays in the window for several frames and meets
 mostly the same database rows each time, so each (step, row) distance is computed once and
-remembered while the step is among the ``MEMO_STEPS`` most recent ones (on drives at 3 m
-per frame, two thirds of the pairs came back). A pairwise distance is a function of the
-pair, so a remembered one is the one that would be computed again.
+remembered while the step is among the ``MEMO_STEPS`` most recent ones. A pairwise distance
+is a function of the pair, so a remembered one is the one that would be computed again.
 """
 
 from __future__ import annotations
