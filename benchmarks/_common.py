@@ -1,5 +1,5 @@
-"""What every benchmark script shares: where results go, checking that they can go there, and
-the median timer.
+"""What every benchmark script shares: where results go, checking that they can go there, the
+line that says what machine a run had, and the median timer.
 
 ``benchmarks/results`` is ignored by git, so a fresh clone does not have it. Each script
 prepares every path it will write with :func:`prepare_output` right after parsing its
@@ -69,6 +69,13 @@ def only_setup(doc: str | None, argv: list[str] | None) -> bool:
     ap = argparse.ArgumentParser(description=(doc or "").splitlines()[0])
     add_setup_only(ap)
     return bool(ap.parse_args(argv).setup_only)
+
+
+def machine(*extras: str) -> str:
+    """``machine: N CPUs, <extras>, load average (...)``: what a benchmark's output says of
+    the machine it ran on (``extras``: library versions, thread counts)."""
+    return ", ".join([f"machine: {os.cpu_count()} CPUs", *extras,
+                      f"load average {os.getloadavg()}"])
 
 
 def median_ms(fn: Callable[[], object], repeats: int, warmup: int = 1) -> float:

@@ -11,7 +11,6 @@ seed 300), and the ratio.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from functools import partial
 from pathlib import Path
@@ -36,8 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     from seqlpd.data.kitti import KittiOdometry
     from seqlpd.sim import cached_sequence
 
-    print(f"machine: {os.cpu_count()} CPUs, numpy {np.__version__}, load average "
-          f"{os.getloadavg()[0]:.1f}")
+    print(_common.machine(f"numpy {np.__version__}"))
     print(f"{'scan':7s} {'points':>7s} {'reduction':10s} {'axis 0 ms':>10s} "
           f"{'columns ms':>11s} {'ratio':>6s}")
     for sensor in ("vlp16", "hdl64"):

@@ -14,7 +14,6 @@ registration of each and the ratio, and checks that both give bit-identical pose
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
@@ -41,8 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     from seqlpd.sim import cached_sequence
     from seqlpd.slam.kiss import SLAM_MAX_POINTS_PER_VOXEL, SLAM_VOXEL_SIZE, KissOdometry
 
-    print(f"machine: {os.cpu_count()} CPUs, numpy {np.__version__}, load average "
-          f"{os.getloadavg()[0]:.1f}")
+    print(_common.machine(f"numpy {np.__version__}"))
     print(f"{'scan':7s} {'points':>7s} {'with timestamps ms':>19s} {'without ms':>11s} "
           f"{'ratio':>6s}")
     for sensor in ("vlp16", "hdl64"):

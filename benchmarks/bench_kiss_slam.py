@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -113,7 +112,7 @@ def main(argv: list[str] | None = None) -> None:
     out = _common.prepare_output(args.json or _common.RESULTS / "kiss_slam.json")
     if args.setup_only:
         return
-    print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
+    print(_common.machine(), flush=True)
     rows = [{"drive": d, "kiss_slam": kiss_slam_row(
                 d, args.kiss_python, out.with_name(f"{out.stem}_{d.replace(':', '_')}.npz")),
              "seqlpd_slam": [seqlpd_slam_row(d, args.config, o, args.level_sigma)

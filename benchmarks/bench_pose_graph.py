@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -67,7 +66,7 @@ def main(argv: list[str] | None = None) -> None:
     from seqlpd.eval.trajectory import ate_rmse
     from seqlpd.slam.drift import drifting_odometry
 
-    print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
+    print(_common.machine(), flush=True)
     rows: list[dict[str, Any]] = []
     for seq in seqs:
         truth = read_kitti_poses(POSES / f"{seq}.txt")

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import tempfile
 from pathlib import Path
@@ -149,7 +148,7 @@ def main(argv: list[str] | None = None) -> None:
     out = _common.prepare_output(args.json or _common.RESULTS / "slam.json")
     if args.setup_only:
         return
-    print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
+    print(_common.machine(), flush=True)
     rows = [seqlpd_slam_row(spec, args.config, o, args.level_sigma)
             for spec in drives for o in args.odometry]
     out.write_text(json.dumps(rows, indent=2) + "\n")

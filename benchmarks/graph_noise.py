@@ -9,7 +9,11 @@ for each ``--graph`` variant of the pose graph's parameters, the ATE of the odom
 closures optimised again, once with the measured loop edges and once with the ground truth's
 relative poses in their place (the oracle: what the same loops would give if registration
 were exact). When the oracle is far below the measured, the loop edges' errors limit the
-correction; when both are close, the graph's noise model or the loops' placement does.
+correction; when both are close, the graph's noise model, the loops' placement or the
+odometry does. For the odometry, each step's translation error against the truth's step is
+printed too, and the graph is optimised a third time (measured loops) with the steps that
+err by more than ``--bad-step`` metres (failed registrations) replaced by the truth's: when
+that alone brings the ATE down, a few local odometry failures, not the loops, limit it.
 
     python benchmarks/graph_noise.py --drive kitti05:11:3:hdl64 \\
         --graph default --graph loop_translation_sigma=0.05,loop_rotation_sigma=0.005
@@ -19,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -52,16 +55,27 @@ def graph_variant(spec: str) -> dict[str, float]:
     return out
 
 
+#: ``--bad-step`` default: an odometry step whose translation errs by more than this many
+#: metres is counted as a failed registration (a 3 m step of the HDL-64 odometry typically
+#: errs by a few centimetres)
+BAD_STEP_M = 0.5
+
+
+def relative_error(truth: np.ndarray, estimate: np.ndarray) -> tuple[np.ndarray, float]:
+    """``inv(truth) @ estimate`` of two relative poses: its translation and its rotation
+    angle in degrees."""
+    err = np.linalg.inv(truth) @ estimate
+    angle = np.degrees(np.arccos(np.clip((np.trace(err[:3, :3]) - 1) / 2, -1.0, 1.0)))
+    return err[:3, 3], float(angle)
+
+
 def loop_errors(loops: list[tuple[int, int, np.ndarray]], truth: np.ndarray
                 ) -> dict[str, float]:
     """Median, 90th percentile and maximum of the loop edges' errors against the truth:
     translation (metres, and its planar and vertical parts) and rotation (degrees)."""
     rows = []
     for q, m, t in loops:
-        gt = np.linalg.inv(truth[m]) @ truth[q]
-        err = np.linalg.inv(gt) @ t
-        d = err[:3, 3]
-        angle = np.degrees(np.arccos(np.clip((np.trace(err[:3, :3]) - 1) / 2, -1.0, 1.0)))
+        d, angle = relative_error(np.linalg.inv(truth[m]) @ truth[q], t)
         rows.append((np.linalg.norm(d), np.linalg.norm(d[:2]), abs(d[2]), angle))
     a = np.asarray(rows).reshape(-1, 4)
     out: dict[str, float] = {"n": float(len(a))}
@@ -96,15 +110,46 @@ def odometry_drift(poses: np.ndarray, loops: list[tuple[int, int, np.ndarray]]
             "tilt_deg_per_sqrt_kf": float(np.degrees(rate)) if rate is not None else 0.0}
 
 
+def step_errors(poses: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """``(N - 1,)`` translation errors (metres) of each odometry step ``i -> i + 1`` against
+    the truth's step."""
+    return np.array([np.linalg.norm(relative_error(
+        np.linalg.inv(truth[i]) @ truth[i + 1], np.linalg.inv(poses[i]) @ poses[i + 1])[0])
+        for i in range(len(poses) - 1)])
+
+
+def truth_steps(poses: np.ndarray, truth: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """The odometry with steps ``i -> i + 1`` for ``i`` in ``steps`` replaced by the truth's,
+    every later pose carried on by the odometry's own steps."""
+    out = [poses[0]]
+    fixed = set(int(i) for i in steps)
+    for i in range(len(poses) - 1):
+        a, b = (truth, truth) if i in fixed else (poses, poses)
+        out.append(out[-1] @ (np.linalg.inv(a[i]) @ b[i + 1]))
+    return np.stack(out)
+
+
+def loop_free_stretch(step: int, loops: list[tuple[int, int, np.ndarray]]
+                      ) -> tuple[int | None, int | None]:
+    """The nearest keyframes at or before ``step`` and after ``step + 1`` that a loop edge
+    touches (None: no such keyframe): the stretch over which the graph can spread the
+    error of the odometry step ``step -> step + 1``."""
+    ends = sorted({k for q, m, _ in loops for k in (q, m)})
+    before = [k for k in ends if k <= step]
+    after = [k for k in ends if k >= step + 1]
+    return (before[-1] if before else None), (after[0] if after else None)
+
+
 def truth_loops(loops: list[tuple[int, int, np.ndarray]], truth: np.ndarray
                 ) -> list[tuple[int, int, np.ndarray]]:
     """The same loops with the ground truth's relative poses."""
     return [(q, m, np.linalg.inv(truth[m]) @ truth[q]) for q, m, _ in loops]
 
 
-def drive_rows(spec: str, config: str, variants: list[str], odometry: dict[str, Any]
-               ) -> dict[str, Any]:
-    """One run of the drive: its loop-edge errors and the ATE under each graph variant."""
+def drive_rows(spec: str, config: str, variants: list[str], odometry: dict[str, Any],
+               bad_step: float = BAD_STEP_M) -> dict[str, Any]:
+    """One run of the drive: its loop-edge and odometry-step errors and the ATE under each
+    graph variant."""
     from seqlpd.eval.trajectory import ate_by_axis, ate_rmse
 
     poses, loops, truth, m = slam_once(spec, config, odometry)
@@ -119,25 +164,44 @@ def drive_rows(spec: str, config: str, variants: list[str], odometry: dict[str, 
           f"odometry against the loops, median: tilt {drift['tilt_deg_median']:.3f} deg, climb "
           f"{drift['climb_m_median']:.3f} m, tilt per sqrt(keyframe) "
           f"{drift['tilt_deg_per_sqrt_kf']:.4f} deg", flush=True)
+    steps = step_errors(poses, truth)
+    bad = np.flatnonzero(steps > bad_step)
+    fixed = truth_steps(poses, truth, bad)
+    print(f"  odometry steps: error median / p90 / max {np.median(steps):.3f} / "
+          f"{np.percentile(steps, 90):.3f} / {steps.max():.3f} m; {len(bad)} above "
+          f"{bad_step:g} m (steps {', '.join(f'{i}->{i + 1}' for i in bad)}; the loop edges "
+          f"nearest each, before and after: "
+          f"{', '.join(str(loop_free_stretch(int(i), loops)) for i in bad)}); ATE of the "
+          f"odometry with those steps from the truth {ate_rmse(fixed, truth):.2f} m", flush=True)
     rows = []
     for spec_v in variants:
         params = graph_variant(spec_v)
         sigma = params.pop("level_sigma", 0.0)
         row: dict[str, Any] = {"graph": spec_v}
-        for name, edges in (("measured", loops), ("oracle", truth_loops(loops, truth))):
-            g = optimised(poses, edges, sigma, **params)
+        for name, odo, edges in (("measured", poses, loops),
+                                 ("oracle", poses, truth_loops(loops, truth)),
+                                 ("oracle_steps", fixed, loops)):
+            g = optimised(odo, edges, sigma, **params)
             axes = ate_by_axis(g.poses, truth)
             row[name] = {"ate_m": ate_rmse(g.poses, truth), **axes,
                          "loop_edges_kept": int((g.loop_weights > 0.5).sum()),
                          "level_sigma_in_use": g.level_sigma_in_use}
         rows.append(row)
-        me, orc = row["measured"], row["oracle"]
+        me, orc, st = row["measured"], row["oracle"], row["oracle_steps"]
         print(f"  graph {spec_v}: ATE measured loops {me['ate_m']:.2f} m (planar "
               f"{me['planar']:.2f}, vertical {me['vertical']:.2f}, {me['loop_edges_kept']} "
               f"kept), oracle loops {orc['ate_m']:.2f} m (planar {orc['planar']:.2f}, vertical "
-              f"{orc['vertical']:.2f}, {orc['loop_edges_kept']} kept)", flush=True)
+              f"{orc['vertical']:.2f}, {orc['loop_edges_kept']} kept), measured loops with the "
+              f"{len(bad)} failed steps from the truth {st['ate_m']:.2f} m (planar "
+              f"{st['planar']:.2f}, vertical {st['vertical']:.2f})", flush=True)
     return {"drive": spec, "n_frames": len(poses), "ate_odometry_m": m["ate_odometry_m"],
-            "loop_errors": errors, "odometry_drift": drift, "graphs": rows}
+            "loop_errors": errors, "odometry_drift": drift,
+            "odometry_steps": {"error_m_median": float(np.median(steps)),
+                               "error_m_p90": float(np.percentile(steps, 90)),
+                               "error_m_max": float(steps.max()), "bad_step_m": bad_step,
+                               "bad_steps": bad.tolist(),
+                               "ate_with_bad_steps_from_truth_m": ate_rmse(fixed, truth)},
+            "graphs": rows}
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -145,7 +209,12 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--graph", action="append", default=None, metavar="default|KEY=VALUE,...",
                     help=f"a pose-graph variant (keys: {', '.join(GRAPH_KEYS)}); repeat")
+    ap.add_argument("--bad-step", type=float, default=BAD_STEP_M, metavar="M",
+                    help="an odometry step whose translation errs by more than this many "
+                    f"metres is a failed registration (default {BAD_STEP_M})")
     args, drives = parse_drive_args(ap, argv, level_sigma=False)
+    if not args.bad_step > 0:
+        ap.error(f"--bad-step must be > 0 metres, got {args.bad_step}")
     variants = args.graph or ["default"]
     for v in variants:
         try:
@@ -155,8 +224,9 @@ def main(argv: list[str] | None = None) -> None:
     out = _common.prepare_output(args.json or _common.RESULTS / "graph_noise.json")
     if args.setup_only:
         return
-    print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
-    rows = [drive_rows(d, args.config, variants, args.odometry[0]) for d in drives]
+    print(_common.machine(), flush=True)
+    rows = [drive_rows(d, args.config, variants, args.odometry[0], args.bad_step)
+            for d in drives]
     out.write_text(json.dumps(rows, indent=2) + "\n")
 
 

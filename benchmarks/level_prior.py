@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import tempfile
 from pathlib import Path
@@ -64,14 +63,14 @@ def drive_rows(spec: str, config: str, sigmas: list[float],
     """One ``seqlpd slam`` run of the drive, its graph re-optimised with each sigma."""
     from seqlpd.eval.trajectory import ate_by_axis, ate_rmse
 
-    odometry, loops, truth, m = slam_once(spec, config, odometry)
+    poses, loops, truth, m = slam_once(spec, config, odometry)
     rows = []
     for sigma in sigmas:
-        graph = optimised(odometry, loops, sigma)
-        faulty = optimised(odometry, loops + wrong_loops(len(odometry), len(loops) // 10),
+        graph = optimised(poses, loops, sigma)
+        faulty = optimised(poses, loops + wrong_loops(len(poses), len(loops) // 10),
                            sigma)
         axes = ate_by_axis(graph.poses, truth)
-        rows.append({"drive": spec, "level_sigma": sigma, "n_frames": len(odometry),
+        rows.append({"drive": spec, "level_sigma": sigma, "n_frames": len(poses),
                      "n_closures": len(loops),
                      "n_loop_edges_kept": int((graph.loop_weights > 0.5).sum()),
                      "ate_odometry_m": m["ate_odometry_m"],
@@ -129,7 +128,7 @@ def main(argv: list[str] | None = None) -> None:
     out = _common.prepare_output(args.json or _common.RESULTS / "level_prior.json")
     if args.setup_only:
         return
-    print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
+    print(_common.machine(), flush=True)
     rows = [r for d in drives for r in drive_rows(d, args.config, args.sigma,
                                                   args.odometry[0])]
     out.write_text(json.dumps(rows, indent=2) + "\n")

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -50,7 +49,7 @@ def main(argv: list[str] | None = None) -> None:
     from seqlpd.config.loader import load_config
     from seqlpd.pipeline import Pipeline
 
-    print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
+    print(_common.machine(), flush=True)
     rows: list[dict[str, Any]] = []
     for spec in drives:
         ds = build_block("dataset", parse_drive(spec))

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -61,7 +60,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.setup_only:
         return
     rows = []
-    print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}")
+    print(_common.machine())
     for name in args.configs:
         rows.append(run(name))
         r = rows[-1]

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -68,7 +67,7 @@ def main(argv: list[str] | None = None) -> None:
     out = _common.prepare_output(args.json or _common.RESULTS / "verification_gate.json")
     if args.setup_only:
         return
-    print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()}", flush=True)
+    print(_common.machine(), flush=True)
     rows: list[dict[str, Any]] = []
     for spec in drives:
         for run in scored(args.config, parse_drive(spec), [1, 3]):
