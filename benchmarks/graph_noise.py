@@ -14,6 +14,8 @@ odometry does. For the odometry, each step's translation error against the truth
 printed too, and the graph is optimised a third time (measured loops) with the steps that
 err by more than ``--bad-step`` metres (failed registrations) replaced by the truth's: when
 that alone brings the ATE down, a few local odometry failures, not the loops, limit it.
+A fourth optimisation adds 10% more closures between random keyframes, with random poses
+(the issue's fault test, as in ``level_prior.py``).
 
     python benchmarks/graph_noise.py --drive kitti05:11:3:hdl64 \\
         --graph default --graph loop_translation_sigma=0.05,loop_rotation_sigma=0.005
@@ -34,11 +36,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import _common
 from bench_slam import parse_drive_args
-from level_prior import optimised, slam_once
+from level_prior import optimised, slam_once, wrong_loops
 
 #: pose-graph parameters a ``--graph`` variant may set (all floats)
 GRAPH_KEYS = ("odometry_rotation_sigma", "odometry_translation_sigma", "loop_rotation_sigma",
-              "loop_translation_sigma", "level_sigma", "level_min_drift")
+              "loop_translation_sigma", "level_sigma", "level_min_drift", "odometry_deviation",
+              "deviation_max_drift")
 
 
 def graph_variant(spec: str) -> dict[str, float]:
@@ -180,20 +183,24 @@ def drive_rows(spec: str, config: str, variants: list[str], odometry: dict[str, 
         row: dict[str, Any] = {"graph": spec_v}
         for name, odo, edges in (("measured", poses, loops),
                                  ("oracle", poses, truth_loops(loops, truth)),
-                                 ("oracle_steps", fixed, loops)):
+                                 ("oracle_steps", fixed, loops),
+                                 ("faults", poses, loops + wrong_loops(len(poses),
+                                                                       len(loops) // 10))):
             g = optimised(odo, edges, sigma, **params)
             axes = ate_by_axis(g.poses, truth)
             row[name] = {"ate_m": ate_rmse(g.poses, truth), **axes,
                          "loop_edges_kept": int((g.loop_weights > 0.5).sum()),
                          "level_sigma_in_use": g.level_sigma_in_use}
         rows.append(row)
-        me, orc, st = row["measured"], row["oracle"], row["oracle_steps"]
+        me, orc, st, bad_loops = (row[k] for k in ("measured", "oracle", "oracle_steps",
+                                                   "faults"))
         print(f"  graph {spec_v}: ATE measured loops {me['ate_m']:.2f} m (planar "
               f"{me['planar']:.2f}, vertical {me['vertical']:.2f}, {me['loop_edges_kept']} "
               f"kept), oracle loops {orc['ate_m']:.2f} m (planar {orc['planar']:.2f}, vertical "
               f"{orc['vertical']:.2f}, {orc['loop_edges_kept']} kept), measured loops with the "
               f"{len(bad)} failed steps from the truth {st['ate_m']:.2f} m (planar "
-              f"{st['planar']:.2f}, vertical {st['vertical']:.2f})", flush=True)
+              f"{st['planar']:.2f}, vertical {st['vertical']:.2f}); with 10% wrong closures "
+              f"{bad_loops['ate_m']:.2f} m", flush=True)
     return {"drive": spec, "n_frames": len(poses), "ate_odometry_m": m["ate_odometry_m"],
             "loop_errors": errors, "odometry_drift": drift,
             "odometry_steps": {"error_m_median": float(np.median(steps)),

@@ -231,3 +231,72 @@ def test_the_level_prior_is_dropped_for_an_odometry_that_hardly_tilts() -> None:
     assert kept.level_sigma_in_use == 0.05
     np.testing.assert_allclose(kept.poses, _graph(bad, truth, loops, level_sigma=0.05).poses,
                                atol=1e-6)
+
+
+def _failed_step(odo: np.ndarray, at: int, jump: float) -> np.ndarray:
+    """``odo`` with the step into keyframe ``at`` off by ``jump`` metres sideways, as a
+    failed registration's is; every later pose carries the error on."""
+    rel = [np.linalg.inv(odo[i - 1]) @ odo[i] for i in range(1, len(odo))]
+    rel[at - 1] = rel[at - 1] @ se2(0.0, jump, 0.0)
+    out = [odo[0]]
+    for r in rel:
+        out.append(out[-1] @ r)
+    return np.stack(out)
+
+
+def test_step_deviation_is_the_departure_from_constant_velocity() -> None:
+    g = PoseGraph()
+    assert g.step_deviation(np.eye(4)) is None
+    g.add_pose(se2(0, 0, 0))
+    assert g.step_deviation(se2(1, 0, 0)) is None  # no step before it yet
+    g.add_pose(se2(1, 0, 0))
+    assert g.step_deviation(se2(1, 0, 0)) == pytest.approx(0.0)
+    assert g.step_deviation(se2(1, 0.7, 0)) == pytest.approx(0.7)
+
+
+def test_a_failed_registration_stays_at_its_edge_with_odometry_deviation() -> None:
+    truth, _ = two_laps()
+    clean = drifting_odometry(truth, yaw_bias=0.0, seed=3)
+    loops = true_loops(truth, every=100)  # 100 keyframes with no loop around the failure
+
+    def ate(odo: np.ndarray, ref: float | None) -> float:
+        g = PoseGraph(level_sigma=None, odometry_deviation=ref)
+        for t in odo:
+            g.add_pose(t)
+        for q, m in loops:
+            g.add_loop(q, m, np.linalg.inv(truth[m]) @ truth[q])
+        g.optimize()
+        return ate_rmse(g.poses, truth)
+
+    failed = _failed_step(clean, at=650, jump=3.0)
+    base = ate(clean, None)
+    assert ate(clean, 0.3) == pytest.approx(base, abs=1e-3)  # no failure: nothing changes
+    assert ate(failed, None) > 2 * base  # same sigmas everywhere: the error spreads
+    assert ate(failed, 0.3) < base + 0.05, (base, ate(failed, 0.3))
+
+
+def test_odometry_deviation_must_be_positive() -> None:
+    with pytest.raises(ConfigError, match="odometry_deviation"):
+        PoseGraph(odometry_deviation=0.0)
+
+
+def test_odometry_deviation_applies_only_to_an_odometry_that_hardly_tilts() -> None:
+    """With ``deviation_max_drift``, the widened edges are used while the loops show the
+    odometry tilting slower than it, and a fast-tilting odometry keeps uniform edges: the
+    same poses as without ``odometry_deviation``."""
+    truth = hilly_laps()
+    loops = true_loops(truth, every=40)
+    gate = {"odometry_deviation": 0.3, "deviation_max_drift": 4e-4}
+    good = _failed_step(_tilting(drifting_odometry(truth, yaw_bias=1e-4, yaw_noise=5e-5,
+                                                   seed=3), 1e-5, 2e-5, seed=3),
+                        at=650, jump=3.0)
+    slow = _graph(good, truth, loops, **gate)
+    assert slow.odometry_deviation_in_use
+    np.testing.assert_allclose(
+        slow.poses, _graph(good, truth, loops, odometry_deviation=0.3).poses, atol=1e-9)
+    bad = _tilting(drifting_odometry(truth, seed=3), 2e-3, 5e-4, seed=3)
+    fast = _graph(bad, truth, loops, **gate)
+    assert not fast.odometry_deviation_in_use
+    assert fast.odometry_tilt_rate is not None and fast.odometry_tilt_rate > 4e-4
+    np.testing.assert_allclose(fast.poses, _graph(bad, truth, loops).poses, atol=1e-9)
+    assert not PoseGraph(**gate).odometry_deviation_in_use  # no loops yet: no rate

@@ -45,10 +45,17 @@ def test_slam_corrects_the_demo_drive(tmp_path: Path) -> None:
 
 def test_the_cli_level_prior_is_the_library_default() -> None:
     from seqlpd.cli import slam
-    from seqlpd.slam.pose_graph import LEVEL_MIN_DRIFT, LEVEL_SIGMA
+    from seqlpd.slam.pose_graph import (
+        DEVIATION_MAX_DRIFT,
+        LEVEL_MIN_DRIFT,
+        LEVEL_SIGMA,
+        ODOMETRY_DEVIATION,
+    )
 
     assert slam.LEVEL_SIGMA == LEVEL_SIGMA
     assert slam.LEVEL_MIN_DRIFT == LEVEL_MIN_DRIFT
+    assert slam.ODOMETRY_DEVIATION == ODOMETRY_DEVIATION
+    assert slam.LEVEL_MIN_DRIFT == DEVIATION_MAX_DRIFT  # the CLI passes it as the gate
     from seqlpd.slam.kiss import SLAM_MAX_POINTS_PER_VOXEL, SLAM_VOXEL_SIZE
 
     assert (slam.VOXEL_SIZE, slam.MAX_POINTS_PER_VOXEL) == (SLAM_VOXEL_SIZE,

@@ -10,6 +10,7 @@ import typer
 #: NumPy (tests/test_slam_cli.py holds the two equal)
 LEVEL_SIGMA = 0.05
 LEVEL_MIN_DRIFT = 0.0004
+ODOMETRY_DEVIATION = 0.3
 #: seqlpd.slam.kiss.SLAM_VOXEL_SIZE and SLAM_MAX_POINTS_PER_VOXEL, spelled out for the same
 #: reason (the same test holds them equal)
 VOXEL_SIZE = 1.5
@@ -44,6 +45,11 @@ def slam_cmd(
         LEVEL_MIN_DRIFT, "--level-min-drift", min=0.0, help="radians per square root of a "
         "scan: the level prior is dropped once the loops show the odometry tilting slower "
         "than this (0: keep it whatever the rate)"),
+    odometry_deviation: float = typer.Option(
+        ODOMETRY_DEVIATION, "--odometry-deviation", min=0.0, help="metres: a scan whose "
+        "motion departs from the scan before's by more than this gets a weaker odometry "
+        "edge, where failed registrations lie, once the loops show the odometry tilting "
+        "slower than 0.0004 rad per square root of a scan (0: every edge the same)"),
 ) -> None:
     """KISS-ICP odometry, seqlpd's verified closures and a GTSAM pose graph; writes the
     corrected and the odometry trajectories under OUT/<name>_slam/<timestamp>/."""
@@ -54,7 +60,9 @@ def slam_cmd(
                           odometry_threads=odometry_threads, voxel_size=voxel_size,
                           max_points_per_voxel=max_points_per_voxel,
                           level_sigma=level_sigma or None,
-                          level_min_drift=level_min_drift or None)
+                          level_min_drift=level_min_drift or None,
+                          odometry_deviation=odometry_deviation or None,
+                          deviation_max_drift=LEVEL_MIN_DRIFT)
     ate = ""
     if "ate_corrected_m" in m:
         ate = (f"; ATE odometry {m['ate_odometry_m']:.2f} m, corrected "

@@ -56,6 +56,13 @@ LEVEL_SIGMA = 0.05
 #: geometric middle (``benchmarks/graph_noise.py --drive kitti05:11:3 --drive
 #: kitti08:21:3 --drive kitti05:11:3:hdl64``, docs/slam.md)
 LEVEL_MIN_DRIFT = 0.0004
+#: ``seqlpd slam``'s ``odometry_deviation``, metres, chosen on the tuning drives kitti05:11:3
+#: and kitti08:21:3 with both sensors (``benchmarks/graph_noise.py``, docs/slam.md)
+ODOMETRY_DEVIATION = 0.3
+#: ``seqlpd slam``'s ``deviation_max_drift``: the same rate as ``LEVEL_MIN_DRIFT``. On the
+#: tuning drives the widened edges helped the HDL-64 odometry, which tilts slower than it,
+#: and cost the VLP-16 one, which tilts faster (docs/slam.md)
+DEVIATION_MAX_DRIFT = LEVEL_MIN_DRIFT
 
 
 class PoseGraphParams(BaseModel):
@@ -83,6 +90,17 @@ class PoseGraphParams(BaseModel):
         None, gt=0, description="radians per square root of a keyframe: the level prior "
         "applies only while the odometry tilt rate the loop edges measure is at least this "
         "(before the first loop it applies). None: whatever the rate")
+    odometry_deviation: float | None = Field(
+        None, gt=0, description="metres: an odometry edge whose step departs from the step "
+        "before it (a constant-velocity prediction) by more than this gets its sigmas "
+        "multiplied by the square of the departure over this, so that a failed "
+        "registration's error stays at its edge; meant for keyframes at a steady rate. "
+        "None: every edge the same")
+    deviation_max_drift: float | None = Field(
+        None, gt=0, description="radians per square root of a keyframe: odometry_deviation "
+        "applies only once the loop edges measure the odometry tilting slower than this: an "
+        "odometry that drifts fast spreads its error over every step, and widened edges "
+        "would draw the loops' correction to themselves. None: whatever the rate")
     up_axis: tuple[float, float, float] = Field(
         (0.0, 0.0, 1.0), description="level_sigma: the world's up direction in the sensor "
         "frame, constant on a vehicle (its z axis for a level mount)")
@@ -130,7 +148,11 @@ class PoseGraph:
             est = gtsam.noiseModel.mEstimator
             kernel = (est.Cauchy if p.kernel == "cauchy" else est.Huber).Create(p.kernel_width)
             self._loop_noise = gtsam.noiseModel.Robust.Create(kernel, base)
-        self._known_inliers: list[int] = []  # factor indices: priors and odometry edges
+        self._known_inliers: list[int] = []  # factor indices in self.graph: the prior
+        # the odometry edges, apart from self.graph: with the same sigmas (False) and
+        # widened by their step's deviation (True), for odometry_deviation_in_use to choose
+        self._odometry_graphs = {False: gtsam.NonlinearFactorGraph(),
+                                 True: gtsam.NonlinearFactorGraph()}
         self._up: Any = None  # the world's up, from the first keyframe
         self._loop_factors: list[int] = []
         self._tilt_rates: list[float] = []  # per loop edge: odometry tilt / sqrt(keyframes)
@@ -167,14 +189,56 @@ class PoseGraph:
             new = t
         else:
             rel = np.linalg.inv(self.odometry[-1]) @ t
-            self._known_inliers.append(self.graph.size())
-            self.graph.add(g.BetweenFactorPose3(i - 1, i, g.Pose3(rel), self._odo_noise))
+            self._odometry_graphs[False].add(
+                g.BetweenFactorPose3(i - 1, i, g.Pose3(rel), self._odo_noise))
+            if self.params.odometry_deviation is not None:
+                self._odometry_graphs[True].add(
+                    g.BetweenFactorPose3(i - 1, i, g.Pose3(rel), self._odometry_noise(rel)))
             new = self._estimate[-1] @ rel
         if self._level_built is not None:
             self._add_level_prior(i, t)
         self.odometry.append(t)
         self._estimate.append(new)
         return i
+
+    def step_deviation(self, rel: np.ndarray) -> float | None:
+        """Metres between the step ``rel`` to a new keyframe and the step before it (what a
+        constant-velocity model predicts, as KISS-ICP's initial guess does); None before
+        the graph holds two keyframes."""
+        if len(self) < 2:
+            return None
+        before = np.linalg.inv(self.odometry[-2]) @ self.odometry[-1]
+        return float(np.linalg.norm((np.linalg.inv(before) @ rel)[:3, 3]))
+
+    @property
+    def odometry_deviation_in_use(self) -> bool:
+        """Whether the next :meth:`optimize` widens the odometry edges of deviating steps:
+        ``odometry_deviation`` is set, and, with ``deviation_max_drift``, the loop edges so
+        far measure the odometry tilting slower than that (not before the first loop)."""
+        p = self.params
+        if p.odometry_deviation is None:
+            return False
+        if p.deviation_max_drift is None:
+            return True
+        rate = self.odometry_tilt_rate
+        return rate is not None and rate < p.deviation_max_drift
+
+    def _odometry_noise(self, rel: np.ndarray) -> Any:
+        """The odometry edge's noise: the fixed sigmas, scaled by ``(deviation / ref) ** 2``
+        for a step that departs from the one before by ``deviation`` metres, more than
+        ``ref = odometry_deviation``. A registration fails mostly where the motion changes
+        abruptly; with the same sigma on every edge the graph would spread its error over
+        every step between the nearest loops. The square, not the plain ratio: on the
+        HDL-64 drive where failures limit the ATE, a scale linear in the deviation left
+        most of the error spread (ad hoc, CHANGELOG 2026-12-22)."""
+        ref = self.params.odometry_deviation
+        deviation = self.step_deviation(rel) if ref is not None else None
+        if ref is None or deviation is None or deviation <= ref:
+            return self._odo_noise
+        p = self.params
+        scale = (deviation / ref) ** 2
+        return self._gtsam.noiseModel.Diagonal.Sigmas(scale * np.array(
+            [p.odometry_rotation_sigma] * 3 + [p.odometry_translation_sigma] * 3))
 
     @property
     def odometry_tilt_rate(self) -> float | None:
@@ -251,9 +315,11 @@ class PoseGraph:
         for i, t in enumerate(self._estimate):
             initial.insert(i, g.Pose3(t))
         graph = g.NonlinearFactorGraph(self.graph)
-        level = self._level_factors()
-        inliers = self._known_inliers + list(range(graph.size(), graph.size() + level.size()))
-        graph.push_back(level)
+        inliers = list(self._known_inliers)
+        for extra in (self._odometry_graphs[self.odometry_deviation_in_use],
+                      self._level_factors()):
+            inliers += range(graph.size(), graph.size() + extra.size())
+            graph.push_back(extra)
         lm = g.LevenbergMarquardtParams()
         lm.setMaxIterations(self.params.max_iterations)
         if self.params.kernel == "gnc" and self.loops:

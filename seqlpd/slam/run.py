@@ -25,7 +25,13 @@ from seqlpd.online.params import OnlineClosure
 from seqlpd.run_folder import RunFolder, check_results_root
 from seqlpd.slam.kiss import SLAM_MAX_POINTS_PER_VOXEL, SLAM_VOXEL_SIZE
 from seqlpd.slam.odometry import Odometry, make_odometry
-from seqlpd.slam.pose_graph import LEVEL_MIN_DRIFT, LEVEL_SIGMA, PoseGraph
+from seqlpd.slam.pose_graph import (
+    DEVIATION_MAX_DRIFT,
+    LEVEL_MIN_DRIFT,
+    LEVEL_SIGMA,
+    ODOMETRY_DEVIATION,
+    PoseGraph,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -97,7 +103,9 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
              voxel_size: float | None = SLAM_VOXEL_SIZE,
              max_points_per_voxel: int = SLAM_MAX_POINTS_PER_VOXEL,
              level_sigma: float | None = LEVEL_SIGMA,
-             level_min_drift: float | None = LEVEL_MIN_DRIFT
+             level_min_drift: float | None = LEVEL_MIN_DRIFT,
+             odometry_deviation: float | None = ODOMETRY_DEVIATION,
+             deviation_max_drift: float | None = DEVIATION_MAX_DRIFT
              ) -> tuple[Path, dict[str, Any]]:
     """Run the SLAM loop over a dataset; write trajectories, closures, graph and metrics.
 
@@ -113,6 +121,11 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
     vehicle (:class:`~seqlpd.slam.pose_graph.PoseGraphParams`); None turns it off.
     ``level_min_drift`` (radians per square root of a keyframe) drops that prior once the
     loop edges show the odometry tilting slower than this; None keeps it whatever the rate.
+    ``odometry_deviation`` (metres) widens the odometry edge of a scan whose motion departs
+    from the scan before's by more than this, in proportion, where failed registrations
+    lie, while the loops show the odometry tilting slower than ``deviation_max_drift``
+    (radians per square root of a keyframe; None: whatever the rate); None gives every
+    edge the same sigmas.
     """
     from seqlpd.config.loader import load_config
     from seqlpd.slam.report import slam_metrics, write_outputs
@@ -125,7 +138,9 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
     if frames is not None:
         dataset = _first(dataset, frames)
     det = LoopDetector.from_assembly(assembly)
-    graph = PoseGraph(level_sigma=level_sigma, level_min_drift=level_min_drift)
+    graph = PoseGraph(level_sigma=level_sigma, level_min_drift=level_min_drift,
+                      odometry_deviation=odometry_deviation,
+                      deviation_max_drift=deviation_max_drift)
     if odometry_threads > 1:
         logger.warning("odometry on %d threads: KISS-ICP's parallel sums depend on thread "
                        "timing, so two runs can differ", odometry_threads)
@@ -151,6 +166,8 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
                                "reproducible": odometry_threads == 1}
         metrics["pose_graph"] = {**graph.params.model_dump(),
                                  "level_sigma_in_use": graph.level_sigma_in_use,
+                                 "odometry_deviation_in_use":
+                                     graph.odometry_deviation_in_use,
                                  "odometry_tilt_rate": graph.odometry_tilt_rate}
         write_outputs(folder.path, dataset, graph, closures, plots=cfg.runtime.plots)
         return folder.publish(metrics, resolved), metrics
