@@ -10,7 +10,7 @@ import typer
 #: NumPy (tests/test_slam_cli.py holds the two equal)
 LEVEL_SIGMA = 0.05
 LEVEL_MIN_DRIFT = 0.0004
-ODOMETRY_DEVIATION = 0.3
+ODOMETRY_DEVIATION = 0.25
 #: seqlpd.slam.kiss.SLAM_VOXEL_SIZE and SLAM_MAX_POINTS_PER_VOXEL, spelled out for the same
 #: reason (the same test holds them equal)
 VOXEL_SIZE = 1.5

@@ -28,6 +28,15 @@ closure, over the square root of the keyframes between them (a random walk's rat
 ``level_min_drift`` set, the prior applies while the median of that rate over the loop edges
 so far is at least ``level_min_drift``, and not below it; before the first loop it applies.
 
+A failed registration errs by a metre in one step while the steps around it err by
+centimetres, and with the same sigmas on every odometry edge the graph spreads that error over
+every step between the nearest loops. ``odometry_deviation`` widens the edge of a step that
+departs from the step before it (a constant-velocity guess, as KISS-ICP's), where
+registrations fail. It helps an odometry whose error lies in a few such steps and costs one
+that drifts a little at every step, so ``deviation_max_drift`` applies it only once the loops
+measure the odometry tilting slower than that rate. The odometry edges are kept in both forms,
+apart from :attr:`PoseGraph.graph`, so the choice can change as loops arrive.
+
 GTSAM is imported when a graph is built, so ``import seqlpd`` stays light and the class can be
 named without the extra installed. Every input is checked before the graph changes: a rejected
 pose or closure leaves it exactly as it was.
@@ -56,9 +65,10 @@ LEVEL_SIGMA = 0.05
 #: geometric middle (``benchmarks/graph_noise.py --drive kitti05:11:3 --drive
 #: kitti08:21:3 --drive kitti05:11:3:hdl64``, docs/slam.md)
 LEVEL_MIN_DRIFT = 0.0004
-#: ``seqlpd slam``'s ``odometry_deviation``, metres, chosen on the tuning drives kitti05:11:3
-#: and kitti08:21:3 with both sensors (``benchmarks/graph_noise.py``, docs/slam.md)
-ODOMETRY_DEVIATION = 0.3
+#: ``seqlpd slam``'s ``odometry_deviation``, metres: the lowest ATE on the HDL-64 tuning
+#: drives kitti05:11:3:hdl64 and kitti08:21:3:hdl64, where the gate below lets it apply
+#: (``benchmarks/graph_noise.py``, docs/slam.md)
+ODOMETRY_DEVIATION = 0.25
 #: ``seqlpd slam``'s ``deviation_max_drift``: the same rate as ``LEVEL_MIN_DRIFT``. On the
 #: tuning drives the widened edges helped the HDL-64 odometry, which tilts slower than it,
 #: and cost the VLP-16 one, which tilts faster (docs/slam.md)
