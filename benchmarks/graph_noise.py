@@ -127,9 +127,17 @@ def truth_steps(poses: np.ndarray, truth: np.ndarray, steps: np.ndarray) -> np.n
     out = [poses[0]]
     fixed = set(int(i) for i in steps)
     for i in range(len(poses) - 1):
-        a, b = (truth, truth) if i in fixed else (poses, poses)
-        out.append(out[-1] @ (np.linalg.inv(a[i]) @ b[i + 1]))
+        src = truth if i in fixed else poses
+        out.append(out[-1] @ (np.linalg.inv(src[i]) @ src[i + 1]))
     return np.stack(out)
+
+
+def step_departures(poses: np.ndarray) -> np.ndarray:
+    """``(N - 1,)`` metres by which each odometry step ``i -> i + 1`` departs from the step
+    before it (0 for the first): what ``PoseGraph.step_deviation`` widens an edge by."""
+    rel = [np.linalg.inv(poses[i]) @ poses[i + 1] for i in range(len(poses) - 1)]
+    return np.array([0.0] + [float(np.linalg.norm(relative_error(rel[i - 1], rel[i])[0]))
+                             for i in range(1, len(rel))])
 
 
 def loop_free_stretch(step: int, loops: list[tuple[int, int, np.ndarray]]
@@ -169,10 +177,13 @@ def drive_rows(spec: str, config: str, variants: list[str], odometry: dict[str, 
           f"{drift['tilt_deg_per_sqrt_kf']:.4f} deg", flush=True)
     steps = step_errors(poses, truth)
     bad = np.flatnonzero(steps > bad_step)
+    departures = step_departures(poses)[bad]
     fixed = truth_steps(poses, truth, bad)
     print(f"  odometry steps: error median / p90 / max {np.median(steps):.3f} / "
           f"{np.percentile(steps, 90):.3f} / {steps.max():.3f} m; {len(bad)} above "
-          f"{bad_step:g} m (steps {', '.join(f'{i}->{i + 1}' for i in bad)}; the loop edges "
+          f"{bad_step:g} m (steps {', '.join(f'{i}->{i + 1}' for i in bad)}; their errors "
+          f"{', '.join(f'{e:.2f}' for e in steps[bad])} m and departures from the step "
+          f"before {', '.join(f'{d:.2f}' for d in departures)} m; the loop edges "
           f"nearest each, before and after: "
           f"{', '.join(str(loop_free_stretch(int(i), loops)) for i in bad)}); ATE of the "
           f"odometry with those steps from the truth {ate_rmse(fixed, truth):.2f} m", flush=True)
@@ -207,6 +218,8 @@ def drive_rows(spec: str, config: str, variants: list[str], odometry: dict[str, 
                                "error_m_p90": float(np.percentile(steps, 90)),
                                "error_m_max": float(steps.max()), "bad_step_m": bad_step,
                                "bad_steps": bad.tolist(),
+                               "bad_step_errors_m": steps[bad].tolist(),
+                               "bad_step_departures_m": departures.tolist(),
                                "ate_with_bad_steps_from_truth_m": ate_rmse(fixed, truth)},
             "graphs": rows}
 

@@ -64,3 +64,25 @@ def test_loop_free_stretch(gn: ModuleType) -> None:
     assert gn.loop_free_stretch(0, loops) == (None, 2)
     assert gn.loop_free_stretch(60, loops) == (50, None)
     assert gn.loop_free_stretch(5, []) == (None, None)
+
+
+def test_step_departures_match_the_pose_graph(gn: ModuleType) -> None:
+    pytest.importorskip("gtsam", reason="the pose graph needs GTSAM: pip install 'seqlpd[slam]'")
+    from seqlpd.slam import PoseGraph
+    from seqlpd.slam.drift import planar
+
+    rng = np.random.default_rng(1)
+    poses = [np.eye(4)]
+    for _ in range(11):  # steps of changing length and yaw, so each departs from the last
+        poses.append(poses[-1] @ planar(float(rng.uniform(0.5, 1.5)), 0.0,
+                                        float(rng.normal(0, 0.05))))
+    departures = gn.step_departures(np.stack(poses))
+    graph = PoseGraph()
+    expected = [0.0]
+    for k, pose in enumerate(poses):
+        if k >= 2:
+            expected.append(graph.step_deviation(np.linalg.inv(poses[k - 1]) @ pose))
+        graph.add_pose(pose)
+    assert departures.shape == (11,)
+    assert departures[1:].min() > 0.0
+    np.testing.assert_allclose(departures, expected, atol=1e-12)

@@ -272,7 +272,8 @@ def test_a_failed_registration_stays_at_its_edge_with_odometry_deviation() -> No
     base = ate(clean, None)
     assert ate(clean, 0.3) == pytest.approx(base, abs=1e-3)  # no failure: nothing changes
     assert ate(failed, None) > 2 * base  # same sigmas everywhere: the error spreads
-    assert ate(failed, 0.3) < base + 0.05, (base, ate(failed, 0.3))
+    widened = ate(failed, 0.3)
+    assert widened < base + 0.05, (base, widened)
 
 
 def test_odometry_deviation_must_be_positive() -> None:
