@@ -90,6 +90,22 @@ def test_g2o_round_trip_independent_parser(tmp_path: Path) -> None:
     assert len(ours.edges) == 7 and np.allclose(ours.edges[-1][3], info04)
 
 
+def test_g2o_takes_information_per_edge_and_refuses_a_wrong_shape(tmp_path: Path) -> None:
+    poses = _poses()
+    closures = [_closure(poses, 5, 1, 0.8), _closure(poses, 4, 0, 0.4)]
+    per_edge = np.stack([np.eye(6) * (k + 1) for k in range(5)])
+    path = write_g2o(tmp_path / "g.g2o", closures, poses, odometry_information=per_edge,
+                     loop_information=np.eye(6) * 7)
+    _, edges = _parse_g2o(path.read_text())
+    for i, j, _, info in edges:
+        np.testing.assert_allclose(info, per_edge[i] if j == i + 1 else np.eye(6) * 7)
+    with pytest.raises(InputError, match=r"odometry_information.*\(5, 6, 6\).*\(4, 6, 6\)"):
+        write_g2o(tmp_path / "h.g2o", closures, poses, odometry_information=per_edge[:4])
+    with pytest.raises(InputError, match="loop_information"):
+        write_g2o(tmp_path / "h.g2o", closures, poses, loop_information=np.full((6, 6), np.nan))
+    assert not (tmp_path / "h.g2o").exists()
+
+
 def test_closures_csv_round_trip(tmp_path: Path) -> None:
     poses = _poses()
     closures = [_closure(poses, 5, 1, 0.8), OnlineClosure(3, 0, -2.0, False, True, None, None)]

@@ -301,3 +301,26 @@ def test_odometry_deviation_applies_only_to_an_odometry_that_hardly_tilts() -> N
     assert fast.odometry_tilt_rate is not None and fast.odometry_tilt_rate > 4e-4
     np.testing.assert_allclose(fast.poses, _graph(bad, truth, loops).poses, atol=1e-9)
     assert not PoseGraph(**gate).odometry_deviation_in_use  # no loops yet: no rate
+
+
+def test_g2o_file_carries_the_graphs_sigmas(tmp_path: Path) -> None:
+    """Odometry and loop edges are written with 1/sigma^2 (translation first), a widened
+    edge with its widened sigmas, so an optimiser reading the file weighs them as seqlpd."""
+    from seqlpd.export.g2o import read_g2o
+
+    truth, odo = two_laps()
+    g = _graph(_failed_step(odo, at=650, jump=3.0), truth, true_loops(truth, every=100),
+               level_sigma=None, odometry_deviation=0.25)
+    assert g.odometry_deviation_in_use
+    graph = read_g2o(g.write(tmp_path)["graph_g2o"])
+    p = g.params
+    plain = np.diag([p.odometry_translation_sigma ** -2] * 3
+                    + [p.odometry_rotation_sigma ** -2] * 3)
+    odometry = {(i, j): info for i, j, _, info in graph.edges if j == i + 1}
+    np.testing.assert_allclose(odometry[(10, 11)], plain)
+    # widened: sigmas times (deviation / 0.25)^2, and the deviation is about the 3 m jump
+    assert odometry[(649, 650)][0, 0] < plain[0, 0] / 10_000
+    loop = np.diag([p.loop_translation_sigma ** -2] * 3 + [p.loop_rotation_sigma ** -2] * 3)
+    loops = [info for i, j, _, info in graph.edges if j != i + 1]
+    assert len(loops) == len(g.loops)
+    np.testing.assert_allclose(loops[0], loop)

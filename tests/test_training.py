@@ -310,3 +310,21 @@ def test_every_shipped_training_config_validates(path: Path) -> None:
 
     cfg = load_train_config(path)
     assert cfg.out.startswith("runs/") and cfg.data.train_seeds
+
+
+def test_validation_radius_judges_retrievals_at_its_scale() -> None:
+    """A retrieval 4.5 m off is true within 25 m and false within 4 m; radii must be > 0."""
+    from seqlpd.training.data import PlaceSet
+    from seqlpd.training.trainer import recall_on
+
+    # Run 0: A at the origin, B 5.5 m up the road; run 1: q, 1 m from A, described as B.
+    xy = np.array([[0.0, 0.0], [0.0, 5.5], [0.0, 1.0]])
+    places = PlaceSet(np.zeros((3, 4, 3), np.float32), xy, np.array([0, 0, 1]),
+                      np.zeros(3, dtype=np.int64))
+    desc = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 1.0]])
+    assert recall_on(places, desc)["recall@1"] == pytest.approx(100.0)
+    # Within 4 m, q's retrieval (B) is false; A still retrieves q, B has no true neighbour.
+    assert recall_on(places, desc, radius=4.0)["recall@1"] == pytest.approx(50.0)
+    with pytest.raises(ConfigError, match="val_radius"):
+        parse_train_config({"data": {"val_radius": 0}})
+    assert parse_train_config({"data": {"val_radius": 4}}).data.val_radius == 4.0

@@ -40,30 +40,48 @@ def _edge(i: int, j: int, t: np.ndarray, info: np.ndarray) -> str:
     return f"EDGE_SE3:QUAT {i} {j} {_se3(t)} " + " ".join(f"{v:.9g}" for v in info[_IU])
 
 
+def _informations(info: np.ndarray | None, n: int, what: str) -> np.ndarray | None:
+    """``info`` as ``(n, 6, 6)``: one matrix for every edge, or one per edge."""
+    if info is None:
+        return None
+    a = np.asarray(info, dtype=np.float64)
+    if a.shape == (6, 6):
+        a = np.broadcast_to(a, (n, 6, 6))
+    if a.shape != (n, 6, 6) or not np.isfinite(a).all():
+        raise InputError(f"g2o: {what} must be one finite 6x6 matrix or one per edge "
+                         f"({n}, 6, 6), got shape {np.shape(info)}")
+    return a
+
+
 def write_g2o(path: str | Path, closures: Sequence[Closure], poses: np.ndarray | None = None,
-              *, odometry_information: np.ndarray | None = None) -> Path:
+              *, odometry_information: np.ndarray | None = None,
+              loop_information: np.ndarray | None = None) -> Path:
     """Write a pose graph (atomically).
 
     With ``poses`` (``(N, 4, 4)`` sensor-to-world, e.g. from odometry) the graph gets one vertex
     per frame and an odometry edge between consecutive frames; without, only the loop edges
     (of closures that are accepted and carry a relative pose) are written.
+    ``odometry_information`` and ``loop_information`` (translation first) are one 6x6 matrix
+    for every edge of their kind or one per edge; by default each edge gets
+    :func:`information` of its fitness (1 for odometry).
     """
     lines = []
     if poses is not None:
         p = check_poses(poses, what="g2o poses")
         lines += [f"VERTEX_SE3:QUAT {i} {_se3(t)}" for i, t in enumerate(p)]
-        info = information(1.0) if odometry_information is None else odometry_information
-        lines += [_edge(i, i + 1, np.linalg.inv(p[i]) @ p[i + 1], info)
+        odo = _informations(odometry_information, len(p) - 1, "odometry_information")
+        lines += [_edge(i, i + 1, np.linalg.inv(p[i]) @ p[i + 1],
+                        information(1.0) if odo is None else odo[i])
                   for i in range(len(p) - 1)]
         lines.append("FIX 0")
-    n_loop = 0
-    for c in closures:
-        if not c.accepted or c.relative_pose is None:
-            continue
-        t = check_pose(c.relative_pose, what=f"closure {c.query}->{c.match}")
+    kept = [(c, c.relative_pose) for c in closures
+            if c.accepted and c.relative_pose is not None]
+    loop = _informations(loop_information, len(kept), "loop_information")
+    for k, (c, rel) in enumerate(kept):
+        t = check_pose(rel, what=f"closure {c.query}->{c.match}")
         fit = getattr(c, "fitness", None)
-        lines.append(_edge(c.match, c.query, t, information(1.0 if fit is None else fit)))
-        n_loop += 1
+        info = information(1.0 if fit is None else fit) if loop is None else loop[k]
+        lines.append(_edge(c.match, c.query, t, info))
     return atomic_write_text(path, "\n".join(lines) + "\n")
 
 

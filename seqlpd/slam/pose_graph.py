@@ -102,6 +102,7 @@ class PoseGraph:
         # widened by their step's deviation (True), for odometry_deviation_in_use to choose
         self._odometry_graphs = {False: gtsam.NonlinearFactorGraph(),
                                  True: gtsam.NonlinearFactorGraph()}
+        self._odometry_scales: list[float] = []  # per odometry edge: its widened sigmas' factor
         self._up: Any = None  # the world's up, from the first keyframe
         self._loop_factors: list[int] = []
         self._tilt_rates: list[float] = []  # per loop edge: odometry tilt / sqrt(keyframes)
@@ -141,8 +142,10 @@ class PoseGraph:
             self._odometry_graphs[False].add(
                 g.BetweenFactorPose3(i - 1, i, g.Pose3(rel), self._odo_noise))
             if self.params.odometry_deviation is not None:
+                scale = self._odometry_scale(rel)
+                self._odometry_scales.append(scale)
                 self._odometry_graphs[True].add(
-                    g.BetweenFactorPose3(i - 1, i, g.Pose3(rel), self._odometry_noise(rel)))
+                    g.BetweenFactorPose3(i - 1, i, g.Pose3(rel), self._odometry_noise(scale)))
             new = self._estimate[-1] @ rel
         if self._level_built is not None:
             self._add_level_prior(i, t)
@@ -172,22 +175,40 @@ class PoseGraph:
         rate = self.odometry_tilt_rate
         return rate is not None and rate < p.deviation_max_drift
 
-    def _odometry_noise(self, rel: np.ndarray) -> Any:
-        """The odometry edge's noise: the fixed sigmas, scaled by ``(deviation / ref) ** 2``
-        for a step that departs from the one before by ``deviation`` metres, more than
-        ``ref = odometry_deviation``. A registration fails mostly where the motion changes
-        abruptly; with the same sigma on every edge the graph would spread its error over
-        every step between the nearest loops. The square, not the plain ratio: on the
+    def _odometry_scale(self, rel: np.ndarray) -> float:
+        """The factor on the odometry edge's sigmas: ``(deviation / ref) ** 2`` for a step
+        that departs from the one before by ``deviation`` metres, more than
+        ``ref = odometry_deviation``, else 1. A registration fails mostly where the motion
+        changes abruptly; with the same sigma on every edge the graph would spread its error
+        over every step between the nearest loops. The square, not the plain ratio: on the
         HDL-64 drive where failures limit the ATE, a scale linear in the deviation left
         most of the error spread (ad hoc, CHANGELOG 2026-12-22)."""
         ref = self.params.odometry_deviation
         deviation = self.step_deviation(rel) if ref is not None else None
         if ref is None or deviation is None or deviation <= ref:
+            return 1.0
+        return (deviation / ref) ** 2
+
+    def _odometry_noise(self, scale: float) -> Any:
+        """The odometry sigmas times ``scale`` (the fixed model at 1)."""
+        if scale == 1.0:
             return self._odo_noise
         p = self.params
-        scale = (deviation / ref) ** 2
         return self._gtsam.noiseModel.Diagonal.Sigmas(scale * np.array(
             [p.odometry_rotation_sigma] * 3 + [p.odometry_translation_sigma] * 3))
+
+    def informations(self) -> tuple[np.ndarray, np.ndarray]:
+        """g2o information matrices (translation first) of the odometry edges ``(N-1, 6,
+        6)``, as the next :meth:`optimize` weighs them (widened where
+        :attr:`odometry_deviation_in_use`), and of a loop edge ``(6, 6)`` before its kernel."""
+        p = self.params
+        odo = np.array([p.odometry_translation_sigma] * 3 + [p.odometry_rotation_sigma] * 3)
+        scales = (np.asarray(self._odometry_scales) if self.odometry_deviation_in_use
+                  else np.ones(max(len(self) - 1, 0)))
+        odometry = np.zeros((len(scales), 6, 6))
+        odometry[:, range(6), range(6)] = (scales[:, None] * odo) ** -2.0
+        loop = np.array([p.loop_translation_sigma] * 3 + [p.loop_rotation_sigma] * 3)
+        return odometry, np.diag(loop ** -2.0)
 
     @property
     def odometry_tilt_rate(self) -> float | None:
@@ -289,8 +310,9 @@ class PoseGraph:
 
     def write(self, folder: str | Any, timestamps: np.ndarray | None = None) -> dict[str, Any]:
         """Write the corrected and the odometry trajectories (KITTI, and TUM when
-        ``timestamps`` are given: what evo reads) and the graph (g2o) into ``folder``; each
-        file is written then renamed. Returns the paths by name."""
+        ``timestamps`` are given: what evo reads) and the graph (g2o, with the information
+        of :meth:`informations`; every loop edge, as the robust kernel is g2o's to choose)
+        into ``folder``; each file is written then renamed. Returns the paths by name."""
         from pathlib import Path
 
         from seqlpd.export.g2o import write_g2o
@@ -307,5 +329,8 @@ class PoseGraph:
                                                      timestamps)
             paths["odometry_tum"] = write_tum_poses(out / "poses_odometry.tum", odo, timestamps)
         loops = [Closure(q, m, 1.0, True, relative_pose=t) for q, m, t in self.loops]
-        paths["graph_g2o"] = write_g2o(out / "pose_graph.g2o", loops, odo)
+        odometry_info, loop_info = self.informations()
+        paths["graph_g2o"] = write_g2o(out / "pose_graph.g2o", loops, odo,
+                                       odometry_information=odometry_info,
+                                       loop_information=loop_info)
         return paths

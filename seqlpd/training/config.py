@@ -60,8 +60,14 @@ class DataConfig(_Strict):
     canonical_yaw: bool = Field(False, description="turn every cloud to its canonical "
                                 "heading (seqlpd.data.submaps.canonical_yaw) before the "
                                 "network; a descriptor loading the checkpoint does the same")
-    positive_radius: float = 10.0
-    negative_radius: float = 50.0
+    positive_radius: float = Field(10.0, gt=0, description="metres: training positives "
+                                   "lie within this of the query")
+    negative_radius: float = Field(50.0, gt=0, description="metres: training negatives lie "
+                                   "beyond this")
+    val_radius: float = Field(25.0, gt=0, description="metres: a validation retrieval is "
+                              "true within this (PointNetVLAD's 25; the loop-closure "
+                              "protocol's 4 picks the epoch at the scale the pipeline is "
+                              "judged on)")
 
     @field_validator("sensors")
     @classmethod

@@ -105,11 +105,13 @@ def embed(model: nn.Module, inputs: np.ndarray, device: torch.device,
     return np.concatenate(out)
 
 
-def recall_on(places: PlaceSet, desc: np.ndarray) -> dict[str, float]:
-    """PointNetVLAD-protocol Recall@1 / @1% with run r of every world as run r."""
+def recall_on(places: PlaceSet, desc: np.ndarray, radius: float = 25.0) -> dict[str, float]:
+    """PointNetVLAD-protocol Recall@1 / @1% with run r of every world as run r, true within
+    ``radius`` metres."""
     runs = [np.flatnonzero(places.run == r) for r in np.unique(places.run)]
     sets = sets_from_positions([places.positions[r] for r in runs],
-                               [places.positions[r] for r in runs], name="validation")
+                               [places.positions[r] for r in runs], radius=radius,
+                               name="validation")
     res = evaluate_recall(sets, [desc[r] for r in runs], [desc[r] for r in runs])
     return {"recall@1": res.recall_at_1, "recall@1%": res.recall_1pct}
 
@@ -154,7 +156,8 @@ def train(cfg: TrainConfig, *, resume: bool = False,
     sampler = TupleSampler(tuples, cfg.positives, cfg.negatives, cfg.hard_negatives,
                            seed=cfg.seed + start)
     if val_set is not None and val_in is not None and not result.untrained:
-        result.untrained = recall_on(val_set, embed(model, val_in, device))
+        result.untrained = recall_on(val_set, embed(model, val_in, device),
+                                     cfg.data.val_radius)
         logger.info("untrained: %s", result.untrained)
 
     best = max((h.get("recall@1", -1.0) for h in result.history), default=-1.0)
@@ -173,7 +176,7 @@ def train(cfg: TrainConfig, *, resume: bool = False,
                                  "steps": steps,
                                  "step_s": (time.perf_counter() - t_epoch) / steps}
         if val_set is not None and val_in is not None and (epoch + 1) % cfg.validate_every == 0:
-            row.update(recall_on(val_set, embed(model, val_in, device)))
+            row.update(recall_on(val_set, embed(model, val_in, device), cfg.data.val_radius))
         result.history.append(row)
         logger.info("epoch %d: %s", epoch, row)
         metrics = {"history": result.history, "untrained": result.untrained}

@@ -1,0 +1,44 @@
+# REDUCED CPU RECIPE, NOT THE PAPER'S: the shipped LPD-Light (lpd_light_cpu_scans.yaml)
+# trained further on the same single raw scans, at the scale the loop-closure protocol
+# judges it: positives within 4 m (was 10), negatives beyond 10 m (was 50), so the
+# hard negatives are places of the same road 10-20 m away, which the 10/50 m tuples never
+# pushed apart; the epoch is picked by validation Recall@1 within 4 m (data.val_radius).
+# Everything else as lpd_light_cpu_scans.yaml. Worlds 202-203 pick the best epoch; demo
+# worlds 300-302 and 701, and the drives along KITTI 00 and 08 (seeds 702, 704), stay
+# unseen for the benchmarks. Compared with lpd_light_cpu_scans_long.yaml, the same run with
+# the old radii, side by side (one torch thread each).
+# 300 steps per epoch (lpd_light_cpu_scans.yaml: 100): each epoch's hard-negative refresh
+# and validation embed about 5,300 scans, 250 s on one thread, 2.5 times the 100 steps.
+architecture: lpd_light
+model: {output_dim: 256}
+init_weights: lpd_light
+data:
+  source: sim
+  route: demo
+  frames: 0
+  unit: scan
+  train_seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 101, 201]
+  train_trajectories:
+    - {seed: 11, trajectory: ../shared/data/kitti_poses/05.txt}
+  val_seeds: [202, 203]
+  runs: 2
+  num_points: 512
+  stride: 2.0
+  canonical_yaw: true
+  positive_radius: 4.0
+  negative_radius: 10.0
+  val_radius: 4.0
+loss: {kind: quadruplet, margin1: 0.5, margin2: 0.2, positive: closest}
+augment: {yaw: 10.0}
+positives: 2
+negatives: 6
+hard_negatives: 3
+epochs: 100
+steps_per_epoch: 300
+validate_every: 1
+time_limit_s: 3000
+threads: 1
+optim: {lr: 0.0001, decay: 0.9, decay_every: 5, min_lr: 0.00002}
+seed: 0
+device: auto
+out: runs/lpd_light_cpu_scans_fine
