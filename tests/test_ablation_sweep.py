@@ -91,6 +91,15 @@ def test_shipped_sweeps_expand() -> None:
     assert len(params.runs) == 27
 
 
+@pytest.mark.parametrize("folder", ["configs/ablations", "benchmarks/configs/ablations"])
+def test_every_sweep_in_the_repository_loads(folder: str) -> None:
+    """The sweeps docs/ and the CHANGELOG cite expand (their base files and axes resolve)."""
+    paths = sorted((Path(__file__).resolve().parents[1] / folder).glob("*.yaml"))
+    assert paths
+    for path in paths:
+        assert load_sweep(path).runs, path
+
+
 def test_base_file_with_extends(tmp_path: Path) -> None:
     root = Path(__file__).resolve().parents[1] / "configs"
     data = small_sweep(DRIVE)

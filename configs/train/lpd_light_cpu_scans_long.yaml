@@ -3,7 +3,11 @@
 # lpd_light_cpu_scans_fine.yaml (which changes only the radii), run side by side with it,
 # one torch thread each. Its epoch is picked by the same validation Recall@1 within 4 m.
 # 300 steps per epoch (lpd_light_cpu_scans.yaml: 100): each epoch's hard-negative refresh
-# and validation embed about 5,300 scans, 250 s on one thread, 2.5 times the 100 steps.
+# and validation embed about 5,300 scans: about 260 s on one thread, nearly 3 times the
+# time of 100 steps.
+# init_weights names the shipped LPD-Light: the run of 2026-12-22 started from the file of
+# sha256 57067483... (seqlpd/assets/weights/manifest.json). Result: not shipped
+# (docs/learned.md, "Longer training on scans").
 architecture: lpd_light
 model: {output_dim: 256}
 init_weights: lpd_light

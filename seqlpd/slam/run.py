@@ -47,11 +47,12 @@ def feed(dataset: Any, odometry: Odometry, det: LoopDetector, graph: PoseGraph,
     """Every scan through odometry, detector and graph; closures, per-stage ms/scan and the
     registration's own ms/scan.
 
-    The next scan is read and submitted to the odometry before this one goes to the
-    detector, so an :class:`~seqlpd.slam.odometry.OdometryProcess` registers it meanwhile.
-    The stages ``load`` (reading and submitting the next scan), ``odometry`` (waiting for
-    this scan's pose), ``detector`` and ``graph`` add up to the loop's time per scan; the
-    registration itself, wherever it ran, is returned apart.
+    The next scan is read while the odometry registers this one, and submitted as soon as
+    this one's pose is back, before this one goes to the detector: an
+    :class:`~seqlpd.slam.odometry.OdometryProcess` registers it meanwhile and never waits
+    for a read. The stages ``load`` (reading the next scan), ``odometry`` (waiting for
+    this scan's pose, then submitting the next scan), ``detector`` and ``graph`` add up to
+    the loop's time per scan; the registration itself, wherever it ran, is returned apart.
     """
     from rich.progress import Progress
 
@@ -67,10 +68,10 @@ def feed(dataset: Any, odometry: Odometry, det: LoopDetector, graph: PoseGraph,
         task = bar.add_task("slam", total=n)
         for i in range(n):
             t0 = time.perf_counter()
+            following = dataset[i + 1] if i + 1 < n else None
+            t1 = time.perf_counter()
             pose = odometry.pose()
             compute[i] = odometry.last_ms
-            t1 = time.perf_counter()
-            following = dataset[i + 1] if i + 1 < n else None
             if following is not None:
                 odometry.submit(following.points)
             t2 = time.perf_counter()
@@ -87,7 +88,7 @@ def feed(dataset: Any, odometry: Odometry, det: LoopDetector, graph: PoseGraph,
                 pending, last = 0, i
             t4 = time.perf_counter()
             closures += found
-            for k, (a, b) in {"odometry": (t0, t1), "load": (t1, t2), "detector": (t2, t3),
+            for k, (a, b) in {"load": (t0, t1), "odometry": (t1, t2), "detector": (t2, t3),
                               "graph": (t3, t4)}.items():
                 ms[k][i] = (b - a) * 1000.0
             bar.update(task, advance=1, description=f"slam: {len(closures)} closures, "

@@ -4,13 +4,13 @@
 # configs/train/lpd_light_cpu_scans_fine.yaml (4 m / 10 m tuples) and
 # configs/train/lpd_light_cpu_scans_long.yaml (the control with the shipped 10 m / 50 m
 # tuples), single frame and SeqSLAM. Run from the repository root after both trainings:
-#   seqlpd ablate benchmarks/configs/table1_raw_scans_candidates.yaml
+#   seqlpd ablate benchmarks/configs/ablations/table1_raw_scans_candidates.yaml
 name: table1_raw_scans_candidates
 description: >-
   Candidate LPD-Light checkpoints against M2DP and the shipped LPD-Light on raw VLP-16
   scans of three unseen simulated drives.
 base:
-  extends: ../../configs/m2dp.yaml
+  extends: ../../../configs/m2dp.yaml
   runtime: {plots: false, progress: false, batch_size: 16}
 datasets:
   - label: demo_s701
