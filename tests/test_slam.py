@@ -324,3 +324,5 @@ def test_g2o_file_carries_the_graphs_sigmas(tmp_path: Path) -> None:
     loops = [info for i, j, _, info in graph.edges if j != i + 1]
     assert len(loops) == len(g.loops)
     np.testing.assert_allclose(loops[0], loop)
+    empty = read_g2o(PoseGraph().write(tmp_path / "empty")["graph_g2o"])
+    assert (empty.vertices, empty.edges) == ({}, [])

@@ -69,7 +69,7 @@ def write_g2o(path: str | Path, closures: Sequence[Closure], poses: np.ndarray |
     if poses is not None:
         p = check_poses(poses, what="g2o poses")
         lines += [f"VERTEX_SE3:QUAT {i} {_se3(t)}" for i, t in enumerate(p)]
-        odo = _informations(odometry_information, len(p) - 1, "odometry_information")
+        odo = _informations(odometry_information, max(len(p) - 1, 0), "odometry_information")
         lines += [_edge(i, i + 1, np.linalg.inv(p[i]) @ p[i + 1],
                         information(1.0) if odo is None else odo[i])
                   for i in range(len(p) - 1)]
