@@ -4,7 +4,7 @@
 # one torch thread each. Its epoch is picked by the same validation Recall@1 within 4 m.
 # 300 steps per epoch (lpd_light_cpu_scans.yaml: 100): each epoch's hard-negative refresh
 # and validation embed about 5,300 scans: about 260 s on one thread, nearly 3 times the
-# time of 100 steps.
+# time of 100 steps (the first start at 100 steps, CHANGELOG 2026-12-22).
 # init_weights names the shipped LPD-Light: the run of 2026-12-22 started from the file of
 # sha256 57067483... (seqlpd/assets/weights/manifest.json). Result: not shipped
 # (docs/learned.md, "Longer training on scans").

@@ -184,7 +184,7 @@ class PoseGraph:
         HDL-64 drive where failures limit the ATE, a scale linear in the deviation left
         most of the error spread (ad hoc, CHANGELOG 2026-12-22)."""
         ref = self.params.odometry_deviation
-        deviation = self.step_deviation(rel) if ref is not None else None
+        deviation = self.step_deviation(rel)
         if ref is None or deviation is None or deviation <= ref:
             return 1.0
         return (deviation / ref) ** 2

@@ -123,10 +123,10 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
     ``level_min_drift`` (radians per square root of a keyframe) drops that prior once the
     loop edges show the odometry tilting slower than this; None keeps it whatever the rate.
     ``odometry_deviation`` (metres) widens the odometry edge of a scan whose motion departs
-    from the scan before's by more than this, in proportion, where failed registrations
-    lie, while the loops show the odometry tilting slower than ``deviation_max_drift``
-    (radians per square root of a keyframe; None: whatever the rate); None gives every
-    edge the same sigmas.
+    from the scan before's by more than this (sigmas times the squared ratio), where
+    failed registrations lie, while the loops show the odometry tilting slower than
+    ``deviation_max_drift`` (radians per square root of a keyframe; None: whatever the
+    rate); None gives every edge the same sigmas.
     """
     from seqlpd.config.loader import load_config
     from seqlpd.slam.report import slam_metrics, write_outputs
