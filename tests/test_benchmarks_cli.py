@@ -37,6 +37,7 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
     "m2dp_signs": ([], [RESULTS]),
     "bench_pose_graph": ([], [RESULTS]),
     "bench_slam": ([], [RESULTS]),
+    "bench_heap": ([], [RESULTS]),
     "level_prior": ([], [RESULTS]),
     "graph_noise": ([], [RESULTS]),
     "bench_kiss_slam": (["--kiss-python", sys.executable], [RESULTS]),

@@ -128,3 +128,26 @@ def test_more_odometry_threads_register_the_same_motion() -> None:
     one = _poses(make_odometry(process=True), scans)
     two = _poses(make_odometry(process=True, threads=2), scans)
     np.testing.assert_allclose(two, one, atol=1e-6)
+
+
+def test_a_float64_scan_travels_whole_and_the_heap_setting_changes_no_pose() -> None:
+    # float32 scans go to the child as float32 (exact when widened); a float64 scan must
+    # arrive unrounded, and keeping freed memory in the heap must not move a pose
+    rng = np.random.default_rng(5)
+    scans = [s.astype(np.float64) + rng.uniform(-1e-4, 1e-4, s.shape) for s in _scans(6)]
+    inline = _poses(make_odometry(process=False), scans)
+    np.testing.assert_array_equal(_poses(make_odometry(process=True), scans), inline)
+    np.testing.assert_array_equal(
+        _poses(make_odometry(process=True, retain_heap=False), scans), inline)
+    rounded = _poses(make_odometry(process=False), [s.astype(np.float32) for s in scans])
+    assert not np.array_equal(rounded, inline)  # the test would see a float32 trip
+
+
+def test_the_worker_refuses_a_scan_of_unknown_width() -> None:
+    import io
+
+    from seqlpd.slam.odometry_worker import HEADER, serve
+
+    bad = io.BytesIO(np.array([2, 2], HEADER).tobytes() + bytes(12))
+    with pytest.raises(InputError, match="4 or 8 bytes, got 2"):
+        serve({}, bad, io.BytesIO())

@@ -66,28 +66,37 @@ def scan_context_matrices(clouds: list[np.ndarray], num_rings: int, num_sectors:
     masks. The coordinates are laid out once for all views.
     """
     cells = num_rings * num_sectors
+    spare = len(clouds) * cells
+    # 32-bit cell indices halve the memory the per-point arrays stream through
+    index = np.int32 if spare < np.iinfo(np.int32).max else np.int64
     # One contiguous vector per coordinate (strided (N, 4) column reads are slow), in float32
     # like the sensor data: the output is float32 and float64 maths costs twice as much.
     x, y, z = (np.concatenate([np.asarray(c[:, k], dtype=np.float32) for c in clouds])
                for k in range(3))
-    offset = np.repeat(np.arange(len(clouds)) * cells, [len(c) for c in clouds])
+    offset = np.repeat(np.arange(len(clouds), dtype=index) * cells, [len(c) for c in clouds])
     height = z + np.float32(sensor_height)
+    ring_scale = np.float32(num_rings / max_range)
+    sector_scale = np.float32(num_sectors / (2 * np.pi))
     views = []
     for lateral in (0.0, *lateral_offsets):
         yv = y - np.float32(lateral) if lateral else y
         r = np.hypot(x, yv)
-        ring = (r * np.float32(num_rings / max_range)).astype(np.int64)
-        # atan2 is in [-pi, pi]; the integer modulo maps negative angles onto sectors S/2..S-1
-        sector = np.floor(np.arctan2(yv, x) * np.float32(num_sectors / (2 * np.pi))
-                          ).astype(np.int64)
-        sector %= num_sectors
-        flat = offset + ring * num_sectors + sector
+        angle = np.arctan2(yv, x)
+        angle *= sector_scale
+        np.floor(angle, out=angle)
+        # atan2 is in [-pi, pi]: negative angles wrap onto sectors S/2..S-1
+        sector = angle.astype(index)
+        sector[sector < 0] += num_sectors
+        flat = (r * ring_scale).astype(index)
+        flat *= num_sectors
+        flat += sector
+        flat += offset
         outside = r >= max_range
-        flat[outside] = len(clouds) * cells
+        flat[outside] = spare
         if outside.any():
             logger.debug("scan context: %d of %d points lie beyond max_range=%g m and are not "
                          "described", int(outside.sum()), outside.size, max_range)
-        out = np.full(len(clouds) * cells + 1, -np.inf, dtype=np.float32)
+        out = np.full(spare + 1, -np.inf, dtype=np.float32)
         np.maximum.at(out, flat, height)
         out = out[:-1]
         out[np.isneginf(out)] = 0.0  # the paper's convention for cells without points

@@ -75,15 +75,17 @@ class OdometryProcess:
 
     Scans' xyz go to the child (:mod:`seqlpd.slam.odometry_worker`) as soon as they are
     submitted; :meth:`pose` waits for the oldest one's pose. When the child fails, its
-    traceback is raised here.
+    traceback is raised here. ``retain_heap`` keeps the child's freed memory in its heap
+    (:mod:`seqlpd.slam.heap`).
     """
 
-    def __init__(self, **kiss: Any) -> None:
+    def __init__(self, *, retain_heap: bool = True, **kiss: Any) -> None:
         KissOdometry(**kiss)  # fail here, by name, when KISS-ICP is missing or refuses a setting
         # the child's stderr, read when it fails: never a pipe that could fill and stall it
         self._log = tempfile.TemporaryFile()  # noqa: SIM115 - closed by close()
         self._proc = subprocess.Popen(
-            [sys.executable, "-m", "seqlpd.slam.odometry_worker", json.dumps(kiss)],
+            [sys.executable, "-m", "seqlpd.slam.odometry_worker",
+             json.dumps({**kiss, "retain_heap": retain_heap})],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._log)
         self._pending = 0
         self.last_ms = 0.0
@@ -133,6 +135,8 @@ class OdometryProcess:
         return SeqlpdError(f"odometry process failed (exit status {code}):\n{log}")
 
 
-def make_odometry(*, process: bool, **kiss: Any) -> InlineOdometry | OdometryProcess:
-    """The odometry ``seqlpd slam`` runs: in a child process unless ``process`` is False."""
-    return OdometryProcess(**kiss) if process else InlineOdometry(**kiss)
+def make_odometry(*, process: bool, retain_heap: bool = True, **kiss: Any
+                  ) -> InlineOdometry | OdometryProcess:
+    """The odometry ``seqlpd slam`` runs: in a child process unless ``process`` is False
+    (inline, it shares the caller's heap and its settings)."""
+    return OdometryProcess(retain_heap=retain_heap, **kiss) if process else InlineOdometry(**kiss)

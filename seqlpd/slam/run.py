@@ -23,6 +23,7 @@ from seqlpd.errors import ConfigError
 from seqlpd.online.detector import LoopDetector
 from seqlpd.online.params import OnlineClosure
 from seqlpd.run_folder import RunFolder, check_results_root
+from seqlpd.slam.heap import retained_heap
 from seqlpd.slam.kiss import SLAM_MAX_POINTS_PER_VOXEL, SLAM_VOXEL_SIZE
 from seqlpd.slam.odometry import Odometry, make_odometry
 from seqlpd.slam.pose_graph import (
@@ -106,7 +107,8 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
              level_sigma: float | None = LEVEL_SIGMA,
              level_min_drift: float | None = LEVEL_MIN_DRIFT,
              odometry_deviation: float | None = ODOMETRY_DEVIATION,
-             deviation_max_drift: float | None = DEVIATION_MAX_DRIFT
+             deviation_max_drift: float | None = DEVIATION_MAX_DRIFT,
+             retain_heap: bool = True
              ) -> tuple[Path, dict[str, Any]]:
     """Run the SLAM loop over a dataset; write trajectories, closures, graph and metrics.
 
@@ -126,7 +128,9 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
     from the scan before's by more than this (sigmas times the squared ratio), where
     failed registrations lie, while the loops show the odometry tilting slower than
     ``deviation_max_drift`` (radians per square root of a keyframe; None: whatever the
-    rate); None gives every edge the same sigmas.
+    rate); None gives every edge the same sigmas. ``retain_heap`` keeps freed memory in the
+    heap of this process and of the odometry's while the loop runs (:mod:`seqlpd.slam.heap`):
+    the same results, fewer page faults.
     """
     from seqlpd.config.loader import load_config
     from seqlpd.slam.report import slam_metrics, write_outputs
@@ -147,13 +151,13 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
                        "timing, so two runs can differ", odometry_threads)
     odometry = make_odometry(process=odometry_process, max_range=max_range,
                              voxel_size=voxel_size, max_points_per_voxel=max_points_per_voxel,
-                             threads=odometry_threads)
+                             threads=odometry_threads, retain_heap=retain_heap)
     folder = RunFolder(out, cfg.name + "_slam")
     try:
         t0 = time.perf_counter()
         # The odometry process takes one core; a BLAS pool spinning on both would slow it
-        # and the detector alike.
-        with single_threaded_blas():
+        # and the detector alike. Each scan's arrays reuse the last scan's pages.
+        with single_threaded_blas(), retained_heap(retain_heap):
             closures, ms, compute = feed(dataset, odometry, det, graph,
                                          progress=cfg.runtime.progress)
         det.close()
@@ -164,7 +168,8 @@ def run_slam(config: ConfigSource, data: str | Path | None, out: Path, *,
                                "voxel_size_m": voxel_size or max_range / 100.0,
                                "max_points_per_voxel": max_points_per_voxel,
                                "threads": odometry_threads, "process": odometry_process,
-                               "reproducible": odometry_threads == 1}
+                               "reproducible": odometry_threads == 1,
+                               "retain_heap": retain_heap}
         metrics["pose_graph"] = {**graph.params.model_dump(),
                                  "level_sigma_in_use": graph.level_sigma_in_use,
                                  "odometry_deviation_in_use":

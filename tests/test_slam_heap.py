@@ -1,0 +1,41 @@
+"""``retained_heap``: glibc takes its settings for the block and gets its own back after."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from seqlpd.slam import heap
+
+
+def test_retained_heap_takes_and_restores_glibcs_settings(monkeypatch: pytest.MonkeyPatch
+                                                          ) -> None:
+    libc = heap._glibc()
+    if libc is None:
+        pytest.skip("not glibc: retained_heap changes nothing here")
+    calls: list[tuple[int, int]] = []
+    real = libc.mallopt
+
+    class Spy:
+        def __getattr__(self, name: str) -> object:
+            return getattr(libc, name)
+
+        def mallopt(self, key: int, value: int) -> int:
+            calls.append((key, value))
+            return int(real(key, value))
+
+    monkeypatch.setattr(heap, "_glibc", lambda: Spy())
+    with heap.retained_heap() as took:
+        assert took
+        assert dict(calls) == heap._RETAINED
+        np.ones(1 << 20).sum()  # a block above the default threshold comes and goes
+    assert dict(calls[len(heap._RETAINED):]) == heap._DEFAULTS
+
+
+def test_retained_heap_off_changes_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
+    def refuse() -> None:
+        raise AssertionError("retained_heap(False) must not reach the allocator")
+
+    monkeypatch.setattr(heap, "_glibc", refuse)
+    with heap.retained_heap(False) as took:
+        assert took is False
