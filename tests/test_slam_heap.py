@@ -1,4 +1,5 @@
-"""``retained_heap``: glibc takes its settings for the block and gets its own back after."""
+"""``retained_heap``: glibc takes its settings for the block, and the heap's top is trimmed
+again after it."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import pytest
 from seqlpd.slam import heap
 
 
-def test_retained_heap_takes_and_restores_glibcs_settings(monkeypatch: pytest.MonkeyPatch
+def test_retained_heap_takes_its_settings_and_trims_after(monkeypatch: pytest.MonkeyPatch
                                                           ) -> None:
     libc = heap._glibc()
     if libc is None:
@@ -29,7 +30,8 @@ def test_retained_heap_takes_and_restores_glibcs_settings(monkeypatch: pytest.Mo
         assert took
         assert dict(calls) == heap._RETAINED
         np.ones(1 << 20).sum()  # a block above the default threshold comes and goes
-    assert dict(calls[len(heap._RETAINED):]) == heap._DEFAULTS
+    assert dict(calls[len(heap._RETAINED):]) == heap._AFTER
+    assert heap._AFTER[heap._M_TRIM_THRESHOLD] < heap._RETAINED[heap._M_TRIM_THRESHOLD]
 
 
 def test_retained_heap_off_changes_nothing(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -2,17 +2,16 @@
 
 Each scan allocates and frees arrays of megabytes: the scan itself, the bytes sent to the
 odometry process, Scan Context's per-point bins, the stored points' voxels. glibc's malloc
-gives blocks above its mmap threshold (128 KiB at first) straight back to the kernel, so
-the next scan's arrays fault their pages in again, and in a virtual machine each fault is
-dear. On this project's 2-CPU machine the kernel's share of the loop's time fell from about
-12% to 3%, and the odometry process beside the detector registered faster
-(``benchmarks/bench_heap.py``). The numbers computed do not change: only where the memory
-comes from.
+hands large freed blocks back to the kernel (it unmaps those above its mmap threshold and
+trims the heap's top), so the next scan's arrays fault their pages in again, and in a
+virtual machine each fault is dear: the kernel's time, and the registration's beside the
+detector, both fell when the memory stayed (``benchmarks/bench_heap.py``, figures in
+docs/slam.md). The numbers computed do not change, only where the memory comes from.
 
 :func:`retained_heap` raises the mmap threshold to glibc's largest and stops the heap's top
 being trimmed, for the block (the loop and the odometry process each hold it); on leaving it
-restores glibc's starting values and hands the freed memory back. Elsewhere than glibc it
-does nothing.
+sets the trim threshold back to twice the mmap threshold, as glibc's own adjustment does,
+and hands the freed memory back. Elsewhere than glibc it does nothing.
 """
 
 from __future__ import annotations
@@ -36,8 +35,11 @@ RETAINED_MMAP_THRESHOLD = 32 * 1024 * 1024
 RETAINED_TRIM_THRESHOLD = 1 << 30
 #: the heap grows by this much beyond each request, so it grows rarely
 RETAINED_TOP_PAD = 64 * 1024 * 1024
-#: glibc's own settings, restored on leaving
-_DEFAULTS = {_M_MMAP_THRESHOLD: 128 * 1024, _M_TRIM_THRESHOLD: 128 * 1024, _M_TOP_PAD: 0}
+#: the settings left on leaving: where glibc's own dynamic thresholds end up once a block of
+#: 32 MiB has been freed (setting any of them by hand ends that adjustment for good, so its
+#: starting values, 128 KiB, would leave every later large array to be faulted in anew)
+_AFTER = {_M_MMAP_THRESHOLD: RETAINED_MMAP_THRESHOLD,
+          _M_TRIM_THRESHOLD: 2 * RETAINED_MMAP_THRESHOLD, _M_TOP_PAD: 0}
 _RETAINED = {_M_MMAP_THRESHOLD: RETAINED_MMAP_THRESHOLD,
              _M_TRIM_THRESHOLD: RETAINED_TRIM_THRESHOLD, _M_TOP_PAD: RETAINED_TOP_PAD}
 
@@ -78,5 +80,5 @@ def retained_heap(enabled: bool = True) -> Iterator[bool]:
     try:
         yield took
     finally:
-        _set(libc, _DEFAULTS)
+        _set(libc, _AFTER)
         libc.malloc_trim(0)
