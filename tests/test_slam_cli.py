@@ -34,7 +34,7 @@ def test_slam_corrects_the_demo_drive(tmp_path: Path) -> None:
     assert m["n_closures"] > 50
     assert m["odometry"] == {"registration": "kiss-icp", "max_range_m": 100.0,
                              "voxel_size_m": 1.5, "max_points_per_voxel": 10, "threads": 1,
-                             "process": True, "reproducible": True}
+                             "process": True, "reproducible": True, "retain_heap": True}
     assert m["n_closures_right"] >= 0.9 * m["n_closures"]
     assert m["ate_corrected_m"] < 0.75 * m["ate_odometry_m"], m
     corrected = np.loadtxt(run / "poses_corrected.txt")
