@@ -17,7 +17,6 @@ import json
 import resource
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -31,16 +30,9 @@ import _common
 
 def one_run(drive: str, frames: int, retain: bool) -> dict[str, Any]:
     """One ``run_slam`` on the first ``frames`` scans of ``drive``, in this process."""
-    from bench_slam import drive_block
+    from bench_slam import slam_metrics_on
 
-    from seqlpd.config.loader import load_config
-    from seqlpd.slam.run import run_slam
-
-    _, cfg = load_config("demo.yaml")
-    cfg["dataset"] = drive_block(drive)
-    cfg["runtime"] = {"progress": False, "plots": False}
-    with tempfile.TemporaryDirectory() as tmp:
-        _, m = run_slam(cfg, None, Path(tmp), frames=frames, retain_heap=retain)
+    m = slam_metrics_on(drive, "demo.yaml", frames=frames, retain_heap=retain)
     usage = [resource.getrusage(who) for who in (resource.RUSAGE_SELF,
                                                  resource.RUSAGE_CHILDREN)]
     ms = m["ms_per_scan"]

@@ -97,6 +97,20 @@ def parse_drive_args(ap: argparse.ArgumentParser, argv: list[str] | None, *,
     return args, drives
 
 
+def slam_metrics_on(spec: str, config: str, **run: Any) -> dict[str, Any]:
+    """``run_slam``'s metrics for ``config`` on the drive ``spec``, with no progress bar or
+    plots, its results folder thrown away; ``run`` goes to ``run_slam``."""
+    from seqlpd.config.loader import load_config
+    from seqlpd.slam.run import run_slam
+
+    _, cfg = load_config(config)
+    cfg["dataset"] = drive_block(spec)
+    cfg["runtime"] = {"progress": False, "plots": False}
+    with tempfile.TemporaryDirectory() as tmp:
+        _, m = run_slam(cfg, None, Path(tmp), **run)
+    return m
+
+
 def seqlpd_slam_row(spec: str, config: str, odometry: dict[str, Any] | None = None,
                     level_sigma: float | None = None) -> dict[str, Any]:
     """``seqlpd slam``'s loop on one drive with the ``odometry`` settings (default: one
@@ -104,18 +118,11 @@ def seqlpd_slam_row(spec: str, config: str, odometry: dict[str, Any] | None = No
     ATEs, closures, time per scan (printed too)."""
     odometry = {"threads": 1, **(odometry or {})}
     threads = odometry["threads"]
-    from seqlpd.config.loader import load_config
     from seqlpd.slam.pose_graph import LEVEL_SIGMA
-    from seqlpd.slam.run import run_slam
 
     sigma = LEVEL_SIGMA if level_sigma is None else level_sigma
-
-    _, cfg = load_config(config)
-    cfg["dataset"] = drive_block(spec)
-    cfg["runtime"] = {"progress": False, "plots": False}
-    with tempfile.TemporaryDirectory() as tmp:
-        _, m = run_slam(cfg, None, Path(tmp), odometry_threads=threads,
-                        level_sigma=sigma or None, **map_settings(odometry))
+    m = slam_metrics_on(spec, config, odometry_threads=threads, level_sigma=sigma or None,
+                        **map_settings(odometry))
     ms = m["ms_per_scan"]
     r = {"drive": spec, "odometry_threads": threads, "odometry": m["odometry"],
          "level_sigma": sigma,

@@ -3,7 +3,6 @@ again after it."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from seqlpd.slam import heap
@@ -29,7 +28,6 @@ def test_retained_heap_takes_its_settings_and_trims_after(monkeypatch: pytest.Mo
     with heap.retained_heap() as took:
         assert took
         assert dict(calls) == heap._RETAINED
-        np.ones(1 << 20).sum()  # a block above the default threshold comes and goes
     assert dict(calls[len(heap._RETAINED):]) == heap._AFTER
     assert heap._AFTER[heap._M_TRIM_THRESHOLD] < heap._RETAINED[heap._M_TRIM_THRESHOLD]
 

@@ -66,10 +66,10 @@ def _set(libc: Any, settings: dict[int, int]) -> bool:
 def retained_heap(enabled: bool = True) -> Iterator[bool]:
     """Freed memory stays in the heap for the block; yields whether glibc took the settings
     (False, changing nothing, when not ``enabled``)."""
-    libc = _glibc() if enabled else None
     if not enabled:
         yield False
         return
+    libc = _glibc()
     if libc is None:
         logger.debug("retained_heap: not glibc, the allocator keeps its settings")
         yield False
