@@ -36,7 +36,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import _common
-from bench_slam import drive_block, parse_drive_args, seqlpd_slam_row
+from bench_slam import parse_drive_args, seqlpd_slam_row
+from verifier_criteria import parse_drive
 
 DRIVER = Path(__file__).resolve().parent / "_kiss_slam_driver.py"
 RIGHT_M, RIGHT_DEG = 1.0, 2.0
@@ -71,7 +72,7 @@ def kiss_slam_row(spec: str, python: str, raw: Path) -> dict[str, Any]:
     from seqlpd.eval.trajectory import ate_rmse
     from seqlpd.plugins.registry import build
 
-    block = drive_block(spec)
+    block = parse_drive(spec)
     dataset = build("dataset", block["type"], **block["params"])
     with tempfile.TemporaryDirectory() as tmp:
         scans = Path(tmp) / "scans"

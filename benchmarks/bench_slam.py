@@ -26,18 +26,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _common
 from verifier_criteria import parse_drive
 
-
-def drive_block(spec: str) -> dict[str, Any]:
-    """``NAME:SEED[:STRIDE[:SENSOR]]`` -> a sim dataset block."""
-    parts = spec.split(":")
-    block = parse_drive(":".join(parts[:2]))
-    if len(parts) > 2:
-        block["params"]["stride"] = int(parts[2])
-    if len(parts) > 3:
-        block["params"]["sensor"] = parts[3]
-    return block
-
-
 #: ``run_slam``'s odometry settings a variant may set, and their types
 ODOMETRY = {"threads": int, "voxel_size": float, "max_points_per_voxel": int}
 
@@ -93,7 +81,7 @@ def parse_drive_args(ap: argparse.ArgumentParser, argv: list[str] | None, *,
     args.odometry = variants or [{"threads": 1}]
     drives = args.drive or ["demo:701"]
     for d in drives:
-        drive_block(d)
+        parse_drive(d)
     return args, drives
 
 
@@ -104,7 +92,7 @@ def slam_metrics_on(spec: str, config: str, **run: Any) -> dict[str, Any]:
     from seqlpd.slam.run import run_slam
 
     _, cfg = load_config(config)
-    cfg["dataset"] = drive_block(spec)
+    cfg["dataset"] = parse_drive(spec)
     cfg["runtime"] = {"progress": False, "plots": False}
     with tempfile.TemporaryDirectory() as tmp:
         _, m = run_slam(cfg, None, Path(tmp), **run)

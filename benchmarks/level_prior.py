@@ -28,7 +28,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import _common
-from bench_slam import drive_block, map_settings, parse_drive_args
+from bench_slam import map_settings, parse_drive_args
+from verifier_criteria import parse_drive
 
 
 def slam_once(spec: str, config: str, odometry: dict[str, Any]
@@ -43,7 +44,7 @@ def slam_once(spec: str, config: str, odometry: dict[str, Any]
     from seqlpd.slam.run import run_slam
 
     _, cfg = load_config(config)
-    cfg["dataset"] = drive_block(spec)
+    cfg["dataset"] = parse_drive(spec)
     cfg["runtime"] = {"progress": False, "plots": False}
     with tempfile.TemporaryDirectory() as tmp:
         folder, m = run_slam(cfg, None, Path(tmp), level_sigma=None,
@@ -52,7 +53,7 @@ def slam_once(spec: str, config: str, odometry: dict[str, Any]
         poses = read_kitti_poses(folder / "poses_odometry.txt")
         closures = [c for c in read_closures_csv(folder / "closures.csv")
                     if c.relative_pose is not None]
-    block = drive_block(spec)
+    block = parse_drive(spec)
     truth = np.asarray(build("dataset", block["type"], **block["params"]).poses, np.float64)
     loops = [(c.query, c.match, np.asarray(c.relative_pose)) for c in closures]
     return poses, loops, truth, m

@@ -4,9 +4,12 @@ pose, and scans of another sequence it must reject, with each criterion's fitnes
 KITTI 00 frame 9 is turned by 180 degrees about the sensor (a road driven the other way) and
 registered against frame 0 (6.7 m away) as a map stores it (8192 points, 0.3 m voxels); then
 KITTI 00 frame 0 against KITTI 05 frames 0, 3, 6 and 9. Needs ../shared/data/kitti_scans.
-``--keep-voxel 0`` strides the raw scans instead, as maps stored them before.
+Each query is verified from the points a map would store of it, as the pipeline does
+(``--query raw``: from its raw scan). ``--keep-voxel 0`` strides the raw scans instead, as
+maps stored them before.
 
     python benchmarks/real_pair.py
+    python benchmarks/real_pair.py --query raw
     python benchmarks/real_pair.py --keep-voxel 0
 """
 
@@ -33,6 +36,9 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--keep-voxel", type=float, default=0.3,
                     help="voxel (m) of the points a map keeps; 0 strides the raw scan")
+    ap.add_argument("--query", choices=("stored", "raw"), default="stored",
+                    help="verify from the query's stored points, as the pipeline does, or "
+                    "from its raw scan (the rule before 2026-12-25)")
     _common.add_setup_only(ap)
     args = ap.parse_args(argv)
     if args.setup_only:
@@ -49,12 +55,19 @@ def main(argv: list[str] | None = None) -> None:
     query = a[9].points[:, :3] @ turn[:3, :3].T
     poses = a.poses.copy()
     poses[9] = poses[9] @ np.linalg.inv(turn)  # the turned scan's pose
+
+    def stored(points: np.ndarray) -> np.ndarray:
+        return stride_points(points, 8192, args.keep_voxel)
+
+    def as_query(points: np.ndarray) -> np.ndarray:
+        return stored(points) if args.query == "stored" else points
+
     for criterion in ("structure", "all"):
         v = GICPVerifier(criterion=criterion)
-        res = v.verify(query, stride_points(a[0].points, 8192, args.keep_voxel))
+        res = v.verify(as_query(query), stored(a[0].points))
         assert res.relative_pose is not None
         t, r = pose_errors(res.relative_pose[None], np.array([9]), np.array([0]), poses)
-        wrong = [v.verify(a[0].points, stride_points(b[j].points, 8192, args.keep_voxel)).fitness
+        wrong = [v.verify(as_query(a[0].points), stored(b[j].points)).fitness
                  for j in (0, 3, 6, 9)]
         print(f"{criterion:9s} reverse revisit: accepted {res.accepted}, fitness "
               f"{res.fitness:.3f}, pose error {t[0]:.3f} m {r[0]:.3f} deg; other sequence: "

@@ -3,7 +3,10 @@ the candidates a pipeline really proposes, against pose ground truth.
 
 For each query of a simulated drive, the pipeline (``configs/m2dp.yaml`` unless ``--config``)
 proposes its ``--top`` best candidates. Each pair is registered by the ``gicp`` verifier
-(``--headings`` seed yaws on coarse voxels, refined down to its resolution), and these
+from the yaw the descriptor estimates, as the pipeline seeds it (or, for a descriptor without
+one or with ``--headings N``, from N evenly spaced yaws), aligned on coarse voxels and refined
+down to its resolution; both sides are the points a map stores (``--query raw``: the query's
+raw scan). These
 statistics of the pose it finds are recorded:
 
 * ``fit_all``   share of all query points with a match-scan point within 1 m (the old test);
@@ -16,6 +19,7 @@ with the labels ``place_ok`` (within the evaluation radius) and ``pose_ok`` (wit
 per criterion and threshold.
 
     python benchmarks/verifier_criteria.py --drive demo:7 --out benchmarks/results/vc_demo7.jsonl
+    python benchmarks/verifier_criteria.py --drive kitti05:11:3:hdl64 --config demo.yaml
     python benchmarks/verifier_criteria.py --analyse benchmarks/results/vc_*.jsonl
 """
 
@@ -42,15 +46,26 @@ DRIVES = {"demo": {"route": "demo"},
 
 
 def parse_drive(spec: str) -> dict[str, Any]:
-    """``name:seed`` -> a sim dataset block."""
-    name, _, seed = spec.partition(":")
-    if name not in DRIVES or not seed.isdigit():
-        raise SystemExit(f"--drive {spec!r}: expected NAME:SEED with NAME in {sorted(DRIVES)}")
-    return {"type": "sim", "params": {**DRIVES[name], "seed": int(seed)}}
+    """``NAME:SEED[:STRIDE[:SENSOR]]`` -> a sim dataset block (STRIDE: every STRIDE-th pose
+    of the path; SENSOR: one the simulator knows, such as ``hdl64``)."""
+    parts = spec.split(":")
+    name, seed = [*parts, ""][:2]
+    stride, sensor = [*parts[2:], "", ""][:2]
+    if name not in DRIVES or not seed.isdigit() or len(parts) > 4 or \
+            (len(parts) > 2 and not stride.isdigit()):
+        raise SystemExit(f"--drive {spec!r}: expected NAME:SEED[:STRIDE[:SENSOR]] with NAME in "
+                         f"{sorted(DRIVES)} and SEED, STRIDE whole numbers")
+    params: dict[str, Any] = {**DRIVES[name], "seed": int(seed)}
+    if stride:
+        params["stride"] = int(stride)
+    if sensor:
+        params["sensor"] = sensor
+    return {"type": "sim", "params": params}
 
 
-def candidates(config: str, dataset: dict[str, Any], top: int) -> tuple[Any, Any, list[Any]]:
-    """The pipeline's results with ``top`` candidates per query."""
+def candidates(config: str, dataset: dict[str, Any], top: int
+               ) -> tuple[Any, Any, np.ndarray, list[Any]]:
+    """The pipeline, its dataset, descriptors and results with ``top`` candidates per query."""
     from seqlpd.assembly import assemble
     from seqlpd.config.loader import load_config
     from seqlpd.pipeline import Pipeline
@@ -63,9 +78,9 @@ def candidates(config: str, dataset: dict[str, Any], top: int) -> tuple[Any, Any
     pipe = Pipeline(assemble(cfg))
     ds = pipe.open_dataset()
     desc = pipe.describe(ds)
-    pipe.build_index(desc)
+    pipe.build_index(desc, dataset=ds)
     pipe.verification.candidates_per_query = top
-    return pipe, ds, pipe.match_all(desc, ds)
+    return pipe, ds, desc, pipe.match_all(desc, ds)
 
 
 class Registrar:
@@ -76,10 +91,10 @@ class Registrar:
 
         self.v = GICPVerifier(headings=headings, criterion="structure", min_inlier_ratio=0.0)
 
-    def run(self, q: np.ndarray, m: np.ndarray) -> dict[str, Any]:
+    def run(self, q: np.ndarray, m: np.ndarray, yaw: float | None) -> dict[str, Any]:
         from scipy.spatial import cKDTree
 
-        res = self.v.verify(q, m)
+        res = self.v.verify(q, m, initial_yaw=yaw)
         T = res.relative_pose if res.relative_pose is not None else np.eye(4)
         v = self.v
         q_ng, m_ng = v._fitness_points(_xyz(q)), v._fitness_points(_xyz(m))
@@ -109,7 +124,14 @@ def collect(args: argparse.Namespace) -> None:
     from seqlpd.verification.candidates import stride_points
 
     block = parse_drive(args.drive)
-    _, ds, results = candidates(args.config, block, args.top)
+    pipe, ds, desc, results = candidates(args.config, block, args.top)
+    yaw_of = pipe.assembly.descriptor.relative_yaw
+    online = pipe.assembly.online
+
+    def stored(points: np.ndarray) -> np.ndarray:
+        # what a map keeps of a scan, and so what the pipeline verifies with
+        return stride_points(points, online.keep_points, online.keep_voxel)
+
     poses = np.asarray(ds.poses)
     gt = loop_ground_truth(poses, radius=4.0, min_gap_frames=50)
     rng = np.random.default_rng(0)
@@ -120,19 +142,23 @@ def collect(args: argparse.Namespace) -> None:
     sel = [loop_q[i] for i in picked]
     n_other = min(len(other_q), args.max_queries - len(sel))
     sel += [other_q[i] for i in rng.choice(len(other_q), n_other, replace=False)]
-    reg = Registrar(args.headings)
+    reg = Registrar(args.headings or 12)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with out.open("w") as f:
-        f.write(json.dumps({"drive": args.drive, "n_frames": len(ds),
+        f.write(json.dumps({"drive": args.drive, "config": args.config, "query": args.query,
+                            "headings": args.headings,
+                            "n_frames": len(ds),
                             "n_loop_queries": int(gt.query_has_loop.sum()),
                             "n_loop_queries_sampled": len(picked),
                             "n_loop_queries_with_candidates": len(loop_q)}) + "\n")
         for r in sorted(sel, key=lambda r: r.query):
-            q_pts = np.asarray(ds[r.query].points)
+            q_pts = stored(ds[r.query].points) if args.query == "stored" else \
+                np.asarray(ds[r.query].points)
             for rank, c in enumerate(r.candidates):
                 t0 = time.perf_counter()
-                st = reg.run(q_pts, stride_points(ds[c.index].points, 8192))
+                yaw = None if args.headings else yaw_of(desc[r.query], desc[c.index])
+                st = reg.run(q_pts, stored(ds[c.index].points), yaw)
                 ms = (time.perf_counter() - t0) * 1000
                 tr, rot = pose_errors(np.array(st["T"])[None], np.array([r.query]),
                                       np.array([c.index]), poses)
@@ -147,7 +173,24 @@ def collect(args: argparse.Namespace) -> None:
                 f.flush()
 
 
-def analyse(paths: list[str]) -> None:
+def accepted(rows: list[dict[str, Any]], crit: str, thr: float, k: int,
+             gate: float = -np.inf) -> list[dict[str, Any]]:
+    """Per query whose best score reaches ``gate``: the first of its ``k`` best candidates
+    whose ``crit`` reaches ``thr`` (what a verifier with ``verify_top=k`` accepts)."""
+    by_query: dict[int, list[dict[str, Any]]] = {}
+    for r in rows:
+        if r["rank"] < k and r["score"] >= gate:
+            by_query.setdefault(r["query"], []).append(r)
+    hits = (next((r for r in sorted(c, key=lambda r: r["rank"]) if r[crit] >= thr), None)
+            for c in by_query.values())
+    return [h for h in hits if h is not None]
+
+
+def analyse(paths: list[str], at: list[float]) -> None:
+    """Per file: each criterion's separation and its best threshold at precision >= 0.99;
+    then ``fit_ng`` at the thresholds ``at`` (top 1, behind the config's score gate)."""
+    from seqlpd.config.loader import load_config
+
     for p in paths:
         lines = Path(p).read_text().splitlines()
         head, rows = json.loads(lines[0]), [json.loads(x) for x in lines[1:]]
@@ -163,13 +206,7 @@ def analyse(paths: list[str]) -> None:
             best = None
             for thr in np.unique(np.round([r[crit] for r in rows], 3)):
                 for k in (1, 3):
-                    acc = []
-                    for q in {r["query"] for r in rows}:
-                        cand = sorted((r for r in rows if r["query"] == q and r["rank"] < k),
-                                      key=lambda r: r["rank"])
-                        hit = next((r for r in cand if r[crit] >= thr), None)
-                        if hit:
-                            acc.append(hit)
+                    acc = accepted(rows, crit, thr, k)
                     if not acc:
                         continue
                     prec = np.mean([a["pose_ok"] for a in acc])
@@ -180,6 +217,15 @@ def analyse(paths: list[str]) -> None:
                 "never" if best is None else
                 f"thr {best[0]:.3f} top{best[1]}: recall {best[2]:.3f}, precision "
                 f"{best[3]:.3f}, {best[4]} accepted"))
+        threshold = load_config(head.get("config", "m2dp.yaml"))[1].get("online", {}).get(
+            "threshold")
+        gate = -np.inf if threshold is None else threshold
+        for thr in at:
+            acc = accepted(rows, "fit_ng", thr, 1, gate)
+            wrong = sum(not a["pose_ok"] for a in acc)
+            rec = sum(a["pose_ok"] and a["has_loop"] for a in acc) / max(n_loop, 1)
+            print(f"  fit_ng >= {thr:.3f}, top1, score >= {gate}: {len(acc)} accepted, "
+                  f"{wrong} with a wrong pose, recall {rec:.3f}")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -188,11 +234,20 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--drive", help="NAME:SEED, e.g. demo:7 or kitti05:11")
     ap.add_argument("--config", default="m2dp.yaml")
     ap.add_argument("--top", type=int, default=3)
-    ap.add_argument("--headings", type=int, default=12)
+    ap.add_argument("--headings", type=int, default=0,
+                    help="seed every pair from N evenly spaced yaws (default 0: from the "
+                    "descriptor's yaw when it has one, else 12 yaws, as the pipeline does)")
+    ap.add_argument("--query", choices=("stored", "raw"), default="stored",
+                    help="verify from the query's stored points, as the pipeline does, or "
+                    "from its raw scan (the rule before 2026-12-25); candidates are always "
+                    "their stored points")
     ap.add_argument("--max-queries", type=int, default=450)
     ap.add_argument("--out", type=Path, default=None,
                     help="default: benchmarks/results/verifier_criteria.jsonl")
     ap.add_argument("--analyse", nargs="*")
+    ap.add_argument("--at", type=float, action="append", default=None,
+                    help="with --analyse: report fit_ng at this threshold (repeatable; "
+                    "default 0.6, 0.65 and 0.7, the gicp default)")
     _common.add_setup_only(ap)
     args = ap.parse_args(argv)
     if not args.analyse:
@@ -203,7 +258,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.setup_only:
         return
     if args.analyse:
-        analyse(args.analyse)
+        analyse(args.analyse, args.at or [0.6, 0.65, 0.7])
     else:
         collect(args)
 

@@ -87,8 +87,8 @@ def _kitti(seq: str) -> Any:
 
 def test_real_reverse_revisit_verifies_with_the_true_pose() -> None:
     """Frame 9 of KITTI 00 turned by 180 degrees (a road driven the other way) against
-    frame 0, 6.7 m away, stored as a map stores it (keep_points, keep_voxel); the pose must
-    match the shared poses."""
+    frame 0, 6.7 m away, both as a map stores them (keep_points, keep_voxel), which is how
+    the pipeline verifies; the pose must match the shared poses."""
     from seqlpd.verification.candidates import stride_points
 
     seq00, seq05 = _kitti("00"), _kitti("05")
@@ -97,12 +97,13 @@ def test_real_reverse_revisit_verifies_with_the_true_pose() -> None:
     query = seq00[9].points[:, :3] @ turn[:3, :3].T
     truth = np.linalg.inv(poses[0]) @ poses[9] @ np.linalg.inv(turn)
     v = build("verifier", "gicp")
-    res = v.verify(query, stride_points(seq00[0].points, 8192, 0.3))
+    res = v.verify(stride_points(query, 8192, 0.3), stride_points(seq00[0].points, 8192, 0.3))
     assert res.accepted and res.relative_pose is not None
     rot, _ = _errors(res.relative_pose, truth)
     trans = float(np.linalg.norm((np.linalg.inv(truth) @ res.relative_pose)[:3, 3]))
     assert trans < 0.5 and rot < 1.0, (trans, rot)
-    other = v.verify(seq00[0].points, stride_points(seq05[9].points, 8192, 0.3))
+    other = v.verify(stride_points(seq00[0].points, 8192, 0.3),
+                     stride_points(seq05[9].points, 8192, 0.3))
     assert not other.accepted, other.fitness
 
 
@@ -153,3 +154,45 @@ def test_remembered_scans_give_the_same_result_and_are_prepared_once(
     for q in queries:
         one.verify(q, match, initial_yaw=0.3)
     assert len(one._scans) == 1
+
+
+def test_both_modes_verify_each_query_with_the_points_a_map_stores(monkeypatch: Any) -> None:
+    """Offline and online, a query reaches the verifier as the map would store it (not as its
+    raw scan), so both sides of a pair are prepared alike and a scan verified as a query is
+    recognised again when it is a candidate."""
+    from seqlpd.core.verifier import Verification
+    from seqlpd.online import LoopDetector
+    from seqlpd.pipeline import Pipeline
+    from seqlpd.verification.candidates import stride_points
+    from seqlpd.verification.gicp import GICPVerifier
+    from tests.worlds import PointWorld
+
+    world = PointWorld(n_lap=16, radius=12.0)
+    cfg: dict[str, Any] = {
+        "name": "stored_query",
+        "descriptor": {"type": "m2dp", "params": {"sign_rule": "skew"}},
+        "matcher": {"type": "single_frame", "params": {"exclude_recent": 20}},
+        "verifier": {"type": "gicp"}, "search": {"mode": "exhaustive"},
+        "evaluation": {"radius": 4.0, "min_gap_frames": 20},
+        "runtime": {"progress": False, "plots": False},
+        "online": {"keep_points": 1500, "keep_voxel": 0.5}}
+    calls: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def record(self: Any, query: np.ndarray, match: np.ndarray, initial_yaw: Any = None
+               ) -> Verification:
+        calls.append((np.array(query), np.array(match)))
+        return Verification(False, None, 0.0)
+
+    monkeypatch.setattr(GICPVerifier, "verify", record)
+    Pipeline.from_config(cfg).run(world)
+    offline, calls = calls, []
+    det = LoopDetector.from_config(cfg)
+    for i in range(len(world)):
+        det.add(world[i].points, timestamp=world[i].timestamp, pose=world[i].pose)
+    stored = [stride_points(world[i].points, 1500, 0.5) for i in range(len(world))]
+    assert len(offline) > 10 and len(calls) == len(offline)
+    for (q_off, m_off), (q_on, m_on) in zip(offline, calls, strict=True):
+        np.testing.assert_array_equal(q_off, q_on)
+        np.testing.assert_array_equal(m_off, m_on)
+        assert len(q_on) <= 1500 < len(world[0].points)
+        assert any(q_on.shape == s.shape and np.array_equal(q_on, s) for s in stored)

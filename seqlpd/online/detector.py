@@ -143,7 +143,9 @@ class LoopDetector:
             window = self.map.descriptors[max(0, n - self.matcher.window + 1):n]
             seq = np.vstack([window, desc[None]])
             travelled = self.map.travelled_to(pose) if pose is not None else None
-            return self._search(seq, n, self.stats.frames, ts, travelled, xyz, record=False)
+            kept = self._kept(xyz)
+            return self._search(seq, n, self.stats.frames, ts, travelled,
+                                xyz if kept is None else kept, record=False)
 
     def recluster(self, wait: bool = True) -> None:
         """Re-cluster the whole map now. ``wait=True`` clusters in this thread (readers keep
@@ -297,16 +299,15 @@ class LoopDetector:
                 raise InputError(f"timestamp {ts} goes backwards (previous: {self._last_ts})")
             before = (DetectorStats(**vars(self.stats)), self._last_ts, len(self.closures))
             frame = self._next_frame(ts, n_bad)
-            kept = None if xyz is None or self.params.keep_points == 0 else \
-                stride_points(xyz, self.params.keep_points, self.params.keep_voxel)
+            kept = self._kept(xyz)
             i = self.map.append(desc, frame, ts, pose, kept)
             try:
                 self.stats.inserted += 1
                 if self.clusters is not None:
                     self.clusters.assign(desc, i)
                 seq = self.map.descriptors[max(0, i - self.matcher.window + 1):i + 1]
-                out = self._search(seq, i, frame, ts, float(self.map.travelled[i]), xyz,
-                                   record=True)
+                out = self._search(seq, i, frame, ts, float(self.map.travelled[i]),
+                                   xyz if kept is None else kept, record=True)
             except BaseException:
                 # all or nothing: a frame that fails leaves the map as it was
                 self.map.truncate(i)
@@ -319,6 +320,13 @@ class LoopDetector:
             if self.clusters is not None:
                 self.clusters.step(self.map.descriptors)
             return out
+
+    def _kept(self, xyz: np.ndarray | None) -> np.ndarray | None:
+        """What the map stores of a scan; a query is verified with the same, so a scan's
+        verifier preparations are shared by its turns as query and as candidate."""
+        if xyz is None or self.params.keep_points == 0:
+            return None
+        return stride_points(xyz, self.params.keep_points, self.params.keep_voxel)
 
     def _search(self, seq: np.ndarray, i: int, frame: int, ts: float | None,
                 travelled: float | None, xyz: np.ndarray | None, *, record: bool

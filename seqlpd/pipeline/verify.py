@@ -8,6 +8,8 @@ rule the online detector applies, so ``seqlpd run`` and ``seqlpd run --online`` 
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -40,7 +42,8 @@ class Unverified:
 
 
 class Verified:
-    """Each query's best ``verify_top`` candidates go to the verifier, best first; a query
+    """Each query's best ``verify_top`` candidates go to the verifier, best first, each pair
+    as the points a map stores (``online.keep_points``, ``keep_voxel``); a query
     none of whose candidates verifies (or whose score is below the threshold) is rejected:
     its result keeps no candidate and scores ``-inf``."""
 
@@ -58,15 +61,18 @@ class Verified:
               ) -> tuple[list[MatchResult], list[Closure]]:
         """Verified results and their closures (with relative pose and fitness)."""
         out, closures = [], []
+        stored = self._points_of(dataset)
         for r in results:
             if r.best is None or (self.threshold is not None and r.score < self.threshold):
                 out.append(MatchResult(r.query, (), -np.inf))
                 continue
-            query_points = np.ascontiguousarray(dataset[r.query].points, dtype=np.float32)
             with timer.stage("verify"):
+                query_points = stored(r.query)
+                if query_points is None:  # no map points: the candidates raise, naming why
+                    query_points = np.asarray(dataset[r.query].points, dtype=np.float32)
                 found = verify_candidates(self.verifier, self.descriptor, query_points,
-                                          descriptors[r.query], r.candidates,
-                                          self._points_of(dataset), lambda i: descriptors[i])
+                                          descriptors[r.query], r.candidates, stored,
+                                          lambda i: descriptors[i])
             if found is None:
                 out.append(MatchResult(r.query, (), -np.inf))
                 continue
@@ -76,10 +82,19 @@ class Verified:
                                     v.relative_pose, v.fitness))
         return out, closures
 
-    def _points_of(self, dataset: Dataset[Any]) -> Any:
+    def _points_of(self, dataset: Dataset[Any]) -> Callable[[int], np.ndarray | None]:
+        """Frame -> the points the online map would store of it (None: it stores none). A
+        query is verified with these too, exactly as online. The last few are remembered,
+        since one scan is a candidate of several consecutive queries."""
         if self.keep_points == 0:
             return lambda i: None
-        return lambda i: stride_points(dataset[i].points, self.keep_points, self.keep_voxel)
+
+        @functools.lru_cache(maxsize=32)
+        def stored(i: int) -> np.ndarray:
+            points = stride_points(dataset[i].points, self.keep_points, self.keep_voxel)
+            points.setflags(write=False)  # shared by every query that fetches it
+            return points
+        return stored
 
 
 def make_verification(verifier: Verifier[Any] | None, descriptor: DescriptorExtractor[Any],

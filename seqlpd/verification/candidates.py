@@ -1,8 +1,12 @@
 """Verifying a query's ranked candidates: the one routine both modes call.
 
-The offline pipeline and the online detector hand it the same things (the query scan, the
-candidates best first, a way to fetch each candidate's stored scan and descriptor), so a config
-gives the same verified closures in either mode.
+The offline pipeline and the online detector hand it the same things (the query's points, the
+candidates best first, a way to fetch each candidate's stored points and descriptor), so a
+config gives the same verified closures in either mode. Both verify a query with the points a
+map would store of it (:func:`stride_points`), not its raw scan: the two sides of a pair are
+then prepared alike, a query's verifier preparations serve again when it is soon a candidate
+(a verifier such as ``gicp`` remembers recent scans by their points), and a dense HDL-64 query
+is prepared at 8,192 points, not at its raw scan's 100,000 and more.
 """
 
 from __future__ import annotations
