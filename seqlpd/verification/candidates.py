@@ -23,7 +23,7 @@ from seqlpd.types import Candidate
 
 
 def stride_points(points: np.ndarray, keep: int, voxel: float = 0.0) -> np.ndarray:
-    """At most ``keep`` xyz points of a cloud (what a map stores to verify against): the
+    """At most ``keep`` xyz points of a cloud (what a map stores, and what is verified): the
     centroids of ``voxel``-sized cells when ``voxel > 0``, then evenly strided.
 
     The voxels first make the density even; striding a raw scan alone keeps the dense near
