@@ -196,3 +196,22 @@ def test_both_modes_verify_each_query_with_the_points_a_map_stores(monkeypatch: 
         np.testing.assert_array_equal(m_off, m_on)
         assert len(q_on) <= 1500 < len(world[0].points)
         assert any(q_on.shape == s.shape and np.array_equal(q_on, s) for s in stored)
+
+
+def test_a_verified_query_needs_its_points() -> None:
+    """With a verifier a query by descriptor alone cannot be verified: a clear error naming
+    the verifier, not a closure accepted unverified (or an assertion deep inside)."""
+    from seqlpd.errors import InputError
+    from seqlpd.online import LoopDetector
+    from tests.worlds import PointWorld
+
+    world = PointWorld(n_lap=16, radius=12.0)
+    det = LoopDetector.from_config(
+        {"descriptor": {"type": "m2dp"}, "matcher": {"type": "single_frame",
+                                                     "params": {"exclude_recent": 5}},
+         "verifier": {"type": "gicp"}, "search": {"mode": "exhaustive"}})
+    for i in range(12):
+        det.add(world[i].points)
+    desc = det.descriptor.describe([world[0].points[:, :3]])[0]
+    with pytest.raises(InputError, match="verifier 'gicp' needs the scan"):
+        det.query(descriptor=desc)

@@ -129,6 +129,9 @@ class LoopDetector:
         self._check_open()
         if (points is None) == (descriptor is None):
             raise InputError("query: pass exactly one of points= or descriptor=")
+        if points is None and self.verifier is not None:
+            raise InputError(f"verifier '{self.verifier.name}' needs the scan: pass points= "
+                             f"to query, not descriptor=")
         xyz = None
         if points is not None:
             xyz, _ = clean_points(points)
