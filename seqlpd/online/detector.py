@@ -325,8 +325,8 @@ class LoopDetector:
             return out
 
     def _kept(self, xyz: np.ndarray | None) -> np.ndarray | None:
-        """What the map stores of a scan; a query is verified with the same, so a scan's
-        verifier preparations are shared by its turns as query and as candidate."""
+        """What the map stores of a scan. A query is verified with the same points, so both
+        sides of a pair are prepared alike (and offline runs verify exactly as online)."""
         if xyz is None or self.params.keep_points == 0:
             return None
         return stride_points(xyz, self.params.keep_points, self.params.keep_voxel)
