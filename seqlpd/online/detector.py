@@ -132,10 +132,12 @@ class LoopDetector:
         if points is None and self.verifier is not None:
             raise InputError(f"verifier '{self.verifier.name}' needs the scan: pass points= "
                              f"to query, not descriptor=")
-        xyz = None
+        kept = None
         if points is not None:
             xyz, _ = clean_points(points)
             desc = self.descriptor.describe([xyz])[0]
+            kept = self._kept(xyz)
+            kept = xyz if kept is None else kept
         else:
             desc = self._check_descriptor(descriptor)
         ts = None if timestamp is None else check_timestamp(timestamp)
@@ -146,9 +148,7 @@ class LoopDetector:
             window = self.map.descriptors[max(0, n - self.matcher.window + 1):n]
             seq = np.vstack([window, desc[None]])
             travelled = self.map.travelled_to(pose) if pose is not None else None
-            kept = self._kept(xyz)
-            return self._search(seq, n, self.stats.frames, ts, travelled,
-                                xyz if kept is None else kept, record=False)
+            return self._search(seq, n, self.stats.frames, ts, travelled, kept, record=False)
 
     def recluster(self, wait: bool = True) -> None:
         """Re-cluster the whole map now. ``wait=True`` clusters in this thread (readers keep
@@ -332,7 +332,7 @@ class LoopDetector:
         return stride_points(xyz, self.params.keep_points, self.params.keep_voxel)
 
     def _search(self, seq: np.ndarray, i: int, frame: int, ts: float | None,
-                travelled: float | None, xyz: np.ndarray | None, *, record: bool
+                travelled: float | None, verify_points: np.ndarray | None, *, record: bool
                 ) -> list[OnlineClosure]:
         p = self.params
         n = len(self.map)
@@ -359,7 +359,8 @@ class LoopDetector:
             if record:
                 self.stats.candidates_rejected_score += 1
             return []
-        closure = self._verify(res.candidates, res.score, frame, seq[-1], xyz, record)
+        closure = self._verify(res.candidates, res.score, frame, seq[-1], verify_points,
+                               record)
         if closure is None:
             return []
         if record:
@@ -375,12 +376,12 @@ class LoopDetector:
         return None
 
     def _verify(self, candidates: Any, score: float, frame: int, desc: np.ndarray,
-                xyz: np.ndarray | None, record: bool) -> OnlineClosure | None:
+                verify_points: np.ndarray | None, record: bool) -> OnlineClosure | None:
         if self.verifier is None:
             c = candidates[0]
             return OnlineClosure(frame, self.map.frame_of(c.index), score, True, c.reverse)
-        assert xyz is not None
-        found = verify_candidates(self.verifier, self.descriptor, xyz, desc, candidates,
+        assert verify_points is not None  # add and query refuse a verified frame without points
+        found = verify_candidates(self.verifier, self.descriptor, verify_points, desc, candidates,
                                   lambda i: self.map.points[i], lambda i: self.map.descriptors[i])
         if found is None:
             if record:
